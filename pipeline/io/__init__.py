@@ -1,0 +1,1 @@
+"""Dataset readers and writers (Boreas, Oxford Radar RobotCar, SemanticKITTI labels)."""

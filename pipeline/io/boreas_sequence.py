@@ -1,0 +1,80 @@
+"""A Boreas sequence folder (``boreas-YYYY-MM-DD-HH-MM``) behind the ``Sequence`` contract."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import DataFormatError
+from pipeline.io.boreas import ImuTable, PoseTable, read_calib, read_imu_csv, read_lidar_bin, read_poses_csv
+from pipeline.io.radar_png import RadarScan, read_radar_png
+from pipeline.io.sequence import list_stamped, register_dataset
+
+
+class BoreasSequence:
+    dataset = "boreas"
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.name = self.root.name
+        self._radar_t, self._radar_files = list_stamped(self.root / "radar", ".png")
+        self._lidar_t, self._lidar_files = list_stamped(self.root / "lidar", ".bin")
+        if len(self._radar_files) == 0:
+            raise DataFormatError(self.root / "radar", "sequence has no radar scans (no radar/<t_us>.png)")
+
+    @property
+    def radar_times_us(self) -> np.ndarray:
+        return self._radar_t
+
+    @property
+    def lidar_times_us(self) -> np.ndarray:
+        return self._lidar_t
+
+    def radar_path(self, i: int) -> Path:
+        return self._radar_files[i]
+
+    def lidar_path(self, i: int) -> Path:
+        return self._lidar_files[i]
+
+    def radar(self, i: int) -> RadarScan:
+        return read_radar_png(self._radar_files[i])
+
+    def lidar(self, i: int) -> np.ndarray:
+        return read_lidar_bin(self._lidar_files[i], dim=6)
+
+    def _optional_poses(self, name: str) -> PoseTable | None:
+        path = self.root / "applanix" / name
+        return read_poses_csv(path) if path.exists() else None
+
+    @cached_property
+    def _radar_poses(self) -> PoseTable | None:
+        return self._optional_poses("radar_poses.csv")
+
+    @cached_property
+    def _lidar_poses(self) -> PoseTable | None:
+        return self._optional_poses("lidar_poses.csv")
+
+    def radar_poses(self) -> PoseTable | None:
+        return self._radar_poses
+
+    def lidar_poses(self) -> PoseTable | None:
+        return self._lidar_poses
+
+    def imu(self) -> ImuTable | None:
+        path = self.root / "applanix" / "imu.csv"
+        return read_imu_csv(path) if path.exists() else None
+
+    def T_radar_lidar(self) -> np.ndarray:
+        return read_calib(self.root / "calib" / "T_radar_lidar.txt")
+
+    def T_applanix_lidar(self) -> np.ndarray:
+        return read_calib(self.root / "calib" / "T_applanix_lidar.txt")
+
+
+def is_boreas(root: Path) -> bool:
+    return (root / "radar").is_dir() and ((root / "lidar").is_dir() or (root / "applanix").is_dir())
+
+
+register_dataset("boreas", is_boreas, BoreasSequence)

@@ -1,0 +1,109 @@
+"""The one contract every dataset implements, and the registry that opens a folder by layout.
+
+A sequence gives radar scans, lidar scans, sensor poses when the dataset has them, IMU
+samples when present, and calibration. Files are listed up front and read lazily.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from pipeline.errors import DataFormatError
+from pipeline.io.boreas import ImuTable, PoseTable
+from pipeline.io.radar_png import RadarScan
+
+
+@runtime_checkable
+class Sequence(Protocol):
+    """A recorded drive. Times are integer microseconds; frames are named in attributes."""
+
+    name: str
+    root: Path
+    dataset: str  # "boreas" | "oxford"
+
+    @property
+    def radar_times_us(self) -> np.ndarray:
+        """[S] int64 file-name times of the radar scans, increasing."""
+        ...
+
+    @property
+    def lidar_times_us(self) -> np.ndarray:
+        """[L] int64 file-name times of the lidar scans, increasing (may be empty)."""
+        ...
+
+    def radar(self, i: int) -> RadarScan:
+        """Radar scan ``i`` (polar, raw uint8 power)."""
+        ...
+
+    def lidar(self, i: int) -> np.ndarray:
+        """Lidar scan ``i`` as [N, 6] float32: x, y, z, intensity, laser id, time offset (s), lidar frame."""
+        ...
+
+    def radar_poses(self) -> PoseTable | None:
+        """Poses of the radar in ENU at the radar times, or None if the dataset has none."""
+        ...
+
+    def lidar_poses(self) -> PoseTable | None:
+        """Poses of the lidar in ENU at the lidar times, or None."""
+        ...
+
+    def imu(self) -> ImuTable | None:
+        """IMU samples, or None."""
+        ...
+
+    def T_radar_lidar(self) -> np.ndarray:
+        """4x4 transform taking lidar-frame points into the radar frame."""
+        ...
+
+
+Opener = Callable[[Path], Sequence]
+Detector = Callable[[Path], bool]
+_REGISTRY: dict[str, tuple[Detector, Opener]] = {}
+
+
+def register_dataset(name: str, detect: Detector, open_: Opener) -> None:
+    """Add a dataset layout: ``detect(root)`` says whether a folder is one, ``open_(root)`` opens it."""
+    _REGISTRY[name] = (detect, open_)
+
+
+def registered_datasets() -> list[str]:
+    _load_builtin()
+    return sorted(_REGISTRY)
+
+
+def open_sequence(root: str | Path, dataset: str | None = None) -> Sequence:
+    """Open the sequence folder ``root`` as ``dataset`` or, if None, as whichever layout it matches."""
+    _load_builtin()
+    root = Path(root)
+    if not root.is_dir():
+        raise DataFormatError(root, "is not a folder")
+    if dataset is not None:
+        if dataset not in _REGISTRY:
+            raise DataFormatError(root, f"unknown dataset {dataset!r}; registered: {', '.join(sorted(_REGISTRY))}")
+        return _REGISTRY[dataset][1](root)
+    for _name, (detect, open_) in sorted(_REGISTRY.items()):
+        if detect(root):
+            return open_(root)
+    raise DataFormatError(
+        root, "is neither a Boreas sequence (radar/*.png with lidar/ or applanix/) nor an Oxford Radar "
+        "RobotCar sequence (radar/*.png with velodyne_left/ or gt/radar_odometry.csv); "
+        f"registered layouts: {', '.join(sorted(_REGISTRY))}"
+    )
+
+
+def _load_builtin() -> None:
+    if not _REGISTRY:
+        from pipeline.io import boreas_sequence, oxford  # noqa: F401  (register on import)
+
+
+def list_stamped(folder: Path, ext: str) -> tuple[np.ndarray, list[Path]]:
+    """Files ``<t_us><ext>`` in ``folder`` sorted by time, with their times as int64."""
+    if not folder.is_dir():
+        return np.zeros(0, dtype=np.int64), []
+    files = [p for p in folder.iterdir() if p.suffix == ext and p.stem.isdigit()]
+    files.sort(key=lambda p: int(p.stem))
+    return np.array([int(p.stem) for p in files], dtype=np.int64), files

@@ -1,0 +1,34 @@
+"""The ``radseg`` command: one subcommand per stage (the DVC stages call the same functions)."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+app = typer.Typer(
+    help="radseg: semantic spinning radar from free LiDAR labels. Each subcommand is one DVC stage; "
+    "run `dvc repro` to chain them.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+
+@app.callback()
+def _root() -> None:
+    """radseg: one subcommand per pipeline stage."""
+
+
+# (subcommand, module under stages/) in pipeline order. A new stage is one line here.
+STAGES: list[tuple[str, str]] = [
+    ("inspect", "inspect_sequence"),
+]
+
+for _name, _module in STAGES:
+    app.command(_name)(importlib.import_module(f"stages.{_module}").main)
+
+
+if __name__ == "__main__":
+    app()
