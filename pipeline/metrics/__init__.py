@@ -1,0 +1,1 @@
+"""Evaluation metrics (KITTI drift, ...): pure functions on arrays."""

@@ -1,0 +1,216 @@
+"""The CFEAR-3 frame loop: filter, motion-compensate, surface points, scan-to-keyframes registration.
+
+``CfearOdometry(cfg).step(scan, prior=None)`` returns ``T_world_radar`` (4x4) of each scan at its
+file-name time, where the world is the radar frame of the first scan (z down, planar motion).
+``prior`` is the rotation (rad, about the radar z axis) from the previous scan to this one, e.g.
+the integrated gyro; it is the initial guess of theta and a prior in the registration.
+
+Scans that cannot be registered continue on the motion prior and are marked degraded in
+``CfearOdometry.log``: no (or too few) returns above ``z_min``, a saturated scan, a failed or
+diverged registration (motion beyond physical limits). A gap in time is marked too; that scan is
+still registered, from the prior stretched over the gap.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.io.radar_png import RadarScan
+from pipeline.odometry import se2
+from pipeline.odometry.kstrongest import kstrongest_points
+from pipeline.odometry.registration import Keyframe, RegistrationConfig, make_keyframe, register
+from pipeline.odometry.surfels import Surfels, compute_surfels
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class CfearConfig:
+    k: int = 12
+    z_min: float = 60.0
+    min_range_m: float = 2.5
+    resolution_m: float = 3.0
+    min_points: int = 6
+    max_condition: float = 1e5
+    keyframes: int = 10
+    keyframe_dist_m: float = 1.5
+    keyframe_rot_deg: float = 5.0
+    motion_compensation: bool = True
+    max_speed_mps: float = 40.0
+    max_yaw_rate_rps: float = 2.0
+    max_accel_mps2: float = 20.0
+    saturated_row_fraction: float = 0.5
+    saturated_scan_fraction: float = 0.5
+    gap_factor: float = 1.5
+    min_surfels: int = 10
+    registration: RegistrationConfig = field(default_factory=RegistrationConfig)
+
+
+@dataclass
+class StepInfo:
+    """What happened to one scan (one row of the odometry log)."""
+
+    t_us: int
+    degraded: bool = False
+    reason: str = ""
+    points: int = 0
+    surfels: int = 0
+    correspondences: int = 0
+    rounds: int = 0
+    converged: bool = False
+    filter_s: float = 0.0
+    surfels_s: float = 0.0
+    registration_s: float = 0.0
+
+
+def saturated_rows(power: np.ndarray, z_min: float, row_fraction: float) -> np.ndarray:
+    """[A] bool: azimuths where more than ``row_fraction`` of the bins exceed ``z_min`` (receiver streaks)."""
+    return np.count_nonzero(power > z_min, axis=1) > row_fraction * power.shape[1]
+
+
+def motion_compensate(xy_m: np.ndarray, dt_s: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """Points measured at times ``dt_s`` [N] after the scan time, expressed in the frame at the scan time.
+
+    ``velocity`` = (vx, vy, omega) in the radar frame, constant over the sweep (first order in dt).
+    """
+    th = velocity[2] * dt_s
+    c, s = np.cos(th), np.sin(th)
+    x, y = xy_m[:, 0], xy_m[:, 1]
+    return np.stack([c * x - s * y + velocity[0] * dt_s, s * x + c * y + velocity[1] * dt_s], 1)
+
+
+class CfearOdometry:
+    """Radar odometry state over one sequence; feed scans in time order with :meth:`step`."""
+
+    def __init__(self, cfg: CfearConfig | None = None):
+        self.cfg = cfg or CfearConfig()
+        self.keyframes: list[Keyframe] = []
+        self.pose = np.zeros(3)  # (x, y, theta) of the last scan in the world
+        self.velocity = np.zeros(3)  # (vx, vy, omega) in the radar frame, per second
+        self.last_t_us: int | None = None
+        self.period_us: float | None = None
+        self.registered_steps = 0
+        self.log: list[StepInfo] = []
+
+    # ------------------------------------------------------------------ helpers
+    def _surfels(self, scan: RadarScan, info: StepInfo, velocity: np.ndarray) -> Surfels | None:
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        sat = saturated_rows(scan.power, cfg.z_min, cfg.saturated_row_fraction)
+        rows_ok = np.asarray(scan.valid, bool) & ~sat
+        if sat.mean() > cfg.saturated_scan_fraction:
+            info.degraded, info.reason = True, f"saturated ({int(sat.sum())} of {len(sat)} azimuths)"
+            info.filter_s = time.perf_counter() - t0
+            return None
+        pts = kstrongest_points(scan, cfg.k, cfg.z_min, cfg.min_range_m, row_mask=rows_ok)
+        info.points = len(pts)
+        xy = pts.xy_m
+        if cfg.motion_compensation and len(pts):
+            xy = motion_compensate(xy, (pts.t_us - scan.t_us) * 1e-6, velocity)
+        t1 = time.perf_counter()
+        info.filter_s = t1 - t0
+        if len(pts) == 0:
+            info.degraded, info.reason = True, f"no returns above z_min={cfg.z_min:g}"
+            return None
+        s = compute_surfels(xy, pts.intensity, resolution_m=cfg.resolution_m, z_min=cfg.z_min,
+                            min_points=cfg.min_points, max_condition=cfg.max_condition)
+        info.surfels = len(s)
+        info.surfels_s = time.perf_counter() - t1
+        if len(s) < cfg.min_surfels:
+            info.degraded, info.reason = True, f"too few surface points ({len(s)} < {cfg.min_surfels})"
+            return None
+        return s
+
+    def _physical(self, rel: np.ndarray, rel_pred: np.ndarray, dt_s: float) -> str:
+        """Empty string if the relative motion ``rel`` over ``dt_s`` is physically plausible, else why not."""
+        cfg = self.cfg
+        speed = np.hypot(rel[0], rel[1]) / dt_s
+        if speed > cfg.max_speed_mps:
+            return f"speed {speed:.1f} m/s > {cfg.max_speed_mps:g}"
+        yaw_rate = abs(rel[2]) / dt_s
+        if yaw_rate > cfg.max_yaw_rate_rps:
+            return f"yaw rate {yaw_rate:.2f} rad/s > {cfg.max_yaw_rate_rps:g}"
+        if self.registered_steps >= 2:
+            accel = np.hypot(rel[0] - rel_pred[0], rel[1] - rel_pred[1]) / dt_s**2
+            if accel > cfg.max_accel_mps2:
+                return f"acceleration {accel:.1f} m/s^2 > {cfg.max_accel_mps2:g}"
+        return ""
+
+    # ------------------------------------------------------------------ the loop
+    def step(self, scan: RadarScan, prior: float | None = None) -> np.ndarray:
+        """Process the next scan; returns T_world_radar (4x4) at the scan's file-name time."""
+        cfg = self.cfg
+        info = StepInfo(t_us=int(scan.t_us))
+        if self.last_t_us is None:
+            s = self._surfels(scan, info, np.zeros(3))
+            if s is not None:
+                self.keyframes.append(make_keyframe(s, self.pose))
+            self.last_t_us = int(scan.t_us)
+            self._finish(info)
+            return se2.to_matrix(self.pose)
+
+        dt_us = int(scan.t_us) - self.last_t_us
+        if dt_us <= 0:
+            raise ValueError(f"scan at {scan.t_us} us is not after the previous one ({self.last_t_us} us)")
+        dt_s = dt_us * 1e-6
+        gap = self.period_us is not None and dt_us > cfg.gap_factor * self.period_us
+        if self.period_us is None or not gap:
+            self.period_us = float(dt_us) if self.period_us is None else 0.9 * self.period_us + 0.1 * dt_us
+
+        rel_pred = self.velocity * dt_s
+        velocity = self.velocity.copy()
+        if prior is not None:
+            rel_pred[2] = prior
+            velocity[2] = prior / dt_s
+        pose_pred = se2.compose(self.pose, rel_pred)
+
+        s = self._surfels(scan, info, velocity)
+        pose, accepted = pose_pred, False
+        if s is not None and not self.keyframes:
+            info.degraded, info.reason = True, "no keyframe to register against"
+        elif s is not None:
+            t0 = time.perf_counter()
+            prior_theta = None if prior is None else float(pose_pred[2])
+            res = register(s, self.keyframes, pose_pred, cfg.registration, prior_theta)
+            info.registration_s = time.perf_counter() - t0
+            info.correspondences, info.rounds, info.converged = res.correspondences, res.rounds, res.converged
+            if res.correspondences < cfg.registration.min_correspondences:
+                info.degraded, info.reason = True, f"too few correspondences ({res.correspondences})"
+            else:
+                rel = se2.between(self.pose, res.pose)
+                why = self._physical(rel, rel_pred, dt_s)
+                if why:
+                    info.degraded, info.reason = True, f"registration diverged ({why}); kept the prior"
+                else:
+                    pose, accepted = res.pose, True
+        if gap:
+            info.degraded = True
+            info.reason = "; ".join(r for r in (f"time gap {dt_s:.3f} s", info.reason) if r)
+
+        if accepted:
+            self.velocity = se2.between(self.pose, pose) / dt_s
+            self.registered_steps += 1
+            self._maybe_keyframe(s, pose)
+        self.pose = pose
+        self.last_t_us = int(scan.t_us)
+        self._finish(info)
+        return se2.to_matrix(pose)
+
+    def _maybe_keyframe(self, s: Surfels | None, pose: np.ndarray) -> None:
+        if s is None:
+            return
+        last = self.keyframes[-1].pose
+        rel = se2.between(last, pose)
+        if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(self.cfg.keyframe_rot_deg):
+            self.keyframes.append(make_keyframe(s.transformed(*pose), pose))
+            if len(self.keyframes) > self.cfg.keyframes:
+                self.keyframes.pop(0)
+
+    def _finish(self, info: StepInfo) -> None:
+        if info.degraded:
+            log.info("scan %d degraded: %s", info.t_us, info.reason)
+        self.log.append(info)

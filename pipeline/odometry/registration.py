@@ -1,0 +1,199 @@
+"""Scan-to-keyframes registration of oriented surface points over a planar pose (x, y, theta).
+
+Each round associates every source surface point with its nearest neighbour in each keyframe
+(within a radius, normals within an angle), then runs Levenberg-Marquardt iterations with robust
+(IRLS) weights on point-to-line or point-to-distribution residuals, optionally with a prior on
+theta. Rounds repeat (re-association) until the pose stops changing or ``max_rounds`` is reached.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.odometry.se2 import wrap
+from pipeline.odometry.surfels import Surfels
+
+
+@dataclass
+class RegistrationConfig:
+    cost: str = "p2l"  # p2l (point to line) | p2d (point to distribution)
+    loss: str = "cauchy"  # cauchy | huber | none
+    loss_scale: float = 0.1
+    radius_m: float = 2.0
+    radius_first_m: float = 4.0
+    first_rounds: int = 1
+    max_normal_angle_deg: float = 30.0
+    max_rounds: int = 8
+    iterations_per_round: int = 4
+    tol_trans_m: float = 1e-3
+    tol_rot_rad: float = 1e-4
+    prior_sigma_rad: float = 0.005
+    p2d_regularisation_m2: float = 0.01
+    min_correspondences: int = 10
+
+
+@dataclass
+class Keyframe:
+    """Surface points of one keyframe in the odometry world frame, with their k-d tree."""
+
+    surfels: Surfels
+    tree: object  # scipy.spatial.cKDTree over surfels.mean_m
+    pose: np.ndarray  # (x, y, theta) of the keyframe in the world
+
+
+def make_keyframe(surfels_world: Surfels, pose: np.ndarray) -> Keyframe:
+    from scipy.spatial import cKDTree
+
+    return Keyframe(surfels_world, cKDTree(surfels_world.mean_m), np.asarray(pose, float))
+
+
+@dataclass
+class RegistrationResult:
+    pose: np.ndarray  # (x, y, theta) of the source frame in the world
+    correspondences: int
+    rounds: int
+    converged: bool
+    cost: float
+
+
+def robust_weight(e: np.ndarray, loss: str, scale: float) -> np.ndarray:
+    """IRLS weight of residual magnitudes ``e`` for the named loss."""
+    a = np.abs(e)
+    if loss == "cauchy":
+        return 1.0 / (1.0 + (a / scale) ** 2)
+    if loss == "huber":
+        return np.where(a <= scale, 1.0, scale / np.maximum(a, 1e-300))
+    if loss == "none":
+        return np.ones_like(a)
+    raise ValueError(f"unknown robust loss {loss!r} (cauchy | huber | none)")
+
+
+def robust_cost(e: np.ndarray, loss: str, scale: float) -> np.ndarray:
+    a = np.abs(e)
+    if loss == "cauchy":
+        return 0.5 * scale**2 * np.log1p((a / scale) ** 2)
+    if loss == "huber":
+        return np.where(a <= scale, 0.5 * a * a, scale * (a - 0.5 * scale))
+    return 0.5 * a * a
+
+
+def _associate(src: Surfels, keyframes: list[Keyframe], pose: np.ndarray, radius: float,
+               cos_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Source indices and target means, normals, covariances of every accepted pair."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    R = np.array([[c, -s], [s, c]])
+    p_w = src.mean_m @ R.T + pose[:2]
+    n_w = src.normal @ R.T
+    si, mu, nt, cov = [], [], [], []
+    for kf in keyframes:
+        d, j = kf.tree.query(p_w, k=1, distance_upper_bound=radius)
+        ok = np.isfinite(d)
+        if not ok.any():
+            continue
+        idx = np.flatnonzero(ok)
+        jj = j[ok]
+        agree = np.abs(np.sum(n_w[idx] * kf.surfels.normal[jj], axis=1)) >= cos_max
+        idx, jj = idx[agree], jj[agree]
+        si.append(idx)
+        mu.append(kf.surfels.mean_m[jj])
+        nt.append(kf.surfels.normal[jj])
+        cov.append(kf.surfels.cov_m2[jj])
+    if not si:
+        return np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2))
+    return np.concatenate(si), np.concatenate(mu), np.concatenate(nt), np.concatenate(cov)
+
+
+class _Problem:
+    """Residuals and normal equations for fixed associations."""
+
+    def __init__(self, p_src: np.ndarray, mu: np.ndarray, nt: np.ndarray, cov: np.ndarray, cfg: RegistrationConfig,
+                 prior_theta: float | None):
+        self.p, self.mu, self.nt, self.cfg, self.prior = p_src, mu, nt, cfg, prior_theta
+        if cfg.cost == "p2d":
+            reg = cov + cfg.p2d_regularisation_m2 * np.eye(2)
+            info = np.linalg.inv(reg)
+            # whitening W with W^T W = info (Cholesky of the information matrix, upper factor)
+            self.W = np.transpose(np.linalg.cholesky(info), (0, 2, 1))
+        elif cfg.cost != "p2l":
+            raise ValueError(f"unknown registration cost {cfg.cost!r} (p2l | p2d)")
+
+    def _residuals(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residual rows [M, d] and Jacobians [M, d, 3]."""
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        px, py = self.p[:, 0], self.p[:, 1]
+        q = np.stack([c * px - s * py + pose[0], s * px + c * py + pose[1]], 1)
+        dq = np.stack([-s * px - c * py, c * px - s * py], 1)  # d q / d theta
+        diff = q - self.mu
+        m = len(px)
+        J = np.zeros((m, 2, 3))
+        J[:, 0, 0] = 1.0
+        J[:, 1, 1] = 1.0
+        J[:, :, 2] = dq
+        if self.cfg.cost == "p2l":
+            e = np.sum(self.nt * diff, axis=1)[:, None]
+            Jl = np.einsum("mi,mij->mj", self.nt, J)[:, None, :]
+            return e, Jl
+        e = np.einsum("mij,mj->mi", self.W, diff)
+        return e, np.einsum("mij,mjk->mik", self.W, J)
+
+    def cost(self, pose: np.ndarray) -> float:
+        e, _ = self._residuals(pose)
+        c = float(np.sum(robust_cost(np.linalg.norm(e, axis=1), self.cfg.loss, self.cfg.loss_scale)))
+        if self.prior is not None:
+            c += 0.5 * (wrap(pose[2] - self.prior) / self.cfg.prior_sigma_rad) ** 2
+        return c
+
+    def normal_equations(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e, J = self._residuals(pose)
+        w = robust_weight(np.linalg.norm(e, axis=1), self.cfg.loss, self.cfg.loss_scale)
+        H = np.einsum("m,mdi,mdj->ij", w, J, J)
+        g = np.einsum("m,mdi,md->i", w, J, e)
+        if self.prior is not None:
+            inv_var = 1.0 / self.cfg.prior_sigma_rad**2
+            H[2, 2] += inv_var
+            g[2] += inv_var * wrap(pose[2] - self.prior)
+        return H, g
+
+
+def register(source: Surfels, keyframes: list[Keyframe], initial_pose: np.ndarray, cfg: RegistrationConfig,
+             prior_theta: float | None = None) -> RegistrationResult:
+    """Pose of the ``source`` surface points (their own frame) in the world of the ``keyframes``.
+
+    ``prior_theta`` (world heading, rad) adds a Gaussian prior of ``cfg.prior_sigma_rad`` on theta.
+    """
+    pose = np.asarray(initial_pose, float).copy()
+    cos_max = float(np.cos(np.deg2rad(cfg.max_normal_angle_deg)))
+    n_corr, cost, converged, rounds = 0, float("nan"), False, 0
+    for rnd in range(cfg.max_rounds):
+        rounds = rnd + 1
+        radius = cfg.radius_first_m if rnd < cfg.first_rounds else cfg.radius_m
+        si, mu, nt, cov = _associate(source, keyframes, pose, radius, cos_max)
+        n_corr = len(si)
+        if n_corr < cfg.min_correspondences:
+            return RegistrationResult(pose, n_corr, rounds, False, float("nan"))
+        prob = _Problem(source.mean_m[si], mu, nt, cov, cfg, prior_theta)
+        start = pose.copy()
+        cost = prob.cost(pose)
+        lam = 1e-4
+        for _ in range(cfg.iterations_per_round):
+            H, g = prob.normal_equations(pose)
+            try:
+                delta = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-9), g)
+            except np.linalg.LinAlgError:
+                break
+            cand = pose + delta
+            cand[2] = wrap(cand[2])
+            c_new = prob.cost(cand)
+            if c_new <= cost:
+                pose, cost, lam = cand, c_new, max(lam * 0.3, 1e-7)
+                if np.linalg.norm(delta[:2]) < 0.1 * cfg.tol_trans_m and abs(delta[2]) < 0.1 * cfg.tol_rot_rad:
+                    break
+            else:
+                lam *= 10.0
+        settled = np.linalg.norm(pose[:2] - start[:2]) < cfg.tol_trans_m and abs(wrap(pose[2] - start[2])) < cfg.tol_rot_rad
+        if settled and rnd + 1 >= cfg.first_rounds + 1:
+            converged = True
+            break
+    return RegistrationResult(pose, n_corr, rounds, converged, cost)
