@@ -21,7 +21,7 @@ import numpy as np
 
 from pipeline.io.radar_png import RadarScan
 from pipeline.odometry import se2
-from pipeline.odometry.kstrongest import kstrongest_points
+from pipeline.odometry.kstrongest import FilteredPoints, kstrongest_points
 from pipeline.odometry.registration import Keyframe, RegistrationConfig, make_keyframe, register
 from pipeline.odometry.surfels import Surfels, compute_surfels
 
@@ -40,6 +40,7 @@ class CfearConfig:
     keyframe_dist_m: float = 1.5
     keyframe_rot_deg: float = 5.0
     motion_compensation: bool = True
+    compensation_passes: int = 2
     max_speed_mps: float = 40.0
     max_yaw_rate_rps: float = 2.0
     max_accel_mps2: float = 20.0
@@ -94,32 +95,38 @@ class CfearOdometry:
         self.last_t_us: int | None = None
         self.period_us: float | None = None
         self.registered_steps = 0
+        self._first: tuple[FilteredPoints, int] | None = None
         self.log: list[StepInfo] = []
 
     # ------------------------------------------------------------------ helpers
-    def _surfels(self, scan: RadarScan, info: StepInfo, velocity: np.ndarray) -> Surfels | None:
+    def _points(self, scan: RadarScan, info: StepInfo) -> FilteredPoints | None:
+        """k strongest returns of the usable azimuths, or None (degraded) if there are none."""
         cfg = self.cfg
         t0 = time.perf_counter()
         sat = saturated_rows(scan.power, cfg.z_min, cfg.saturated_row_fraction)
         rows_ok = np.asarray(scan.valid, bool) & ~sat
+        pts = None
         if sat.mean() > cfg.saturated_scan_fraction:
             info.degraded, info.reason = True, f"saturated ({int(sat.sum())} of {len(sat)} azimuths)"
-            info.filter_s = time.perf_counter() - t0
-            return None
-        pts = kstrongest_points(scan, cfg.k, cfg.z_min, cfg.min_range_m, row_mask=rows_ok)
-        info.points = len(pts)
+        else:
+            pts = kstrongest_points(scan, cfg.k, cfg.z_min, cfg.min_range_m, row_mask=rows_ok)
+            info.points = len(pts)
+            if len(pts) == 0:
+                info.degraded, info.reason, pts = True, f"no returns above z_min={cfg.z_min:g}", None
+        info.filter_s += time.perf_counter() - t0
+        return pts
+
+    def _surfels(self, pts: FilteredPoints, scan_t_us: int, velocity: np.ndarray, info: StepInfo) -> Surfels | None:
+        """Motion-compensated surface points of ``pts``, or None (degraded) if too few."""
+        cfg = self.cfg
+        t0 = time.perf_counter()
         xy = pts.xy_m
-        if cfg.motion_compensation and len(pts):
-            xy = motion_compensate(xy, (pts.t_us - scan.t_us) * 1e-6, velocity)
-        t1 = time.perf_counter()
-        info.filter_s = t1 - t0
-        if len(pts) == 0:
-            info.degraded, info.reason = True, f"no returns above z_min={cfg.z_min:g}"
-            return None
+        if cfg.motion_compensation:
+            xy = motion_compensate(xy, (pts.t_us - scan_t_us) * 1e-6, velocity)
         s = compute_surfels(xy, pts.intensity, resolution_m=cfg.resolution_m, z_min=cfg.z_min,
                             min_points=cfg.min_points, max_condition=cfg.max_condition)
         info.surfels = len(s)
-        info.surfels_s = time.perf_counter() - t1
+        info.surfels_s += time.perf_counter() - t0
         if len(s) < cfg.min_surfels:
             info.degraded, info.reason = True, f"too few surface points ({len(s)} < {cfg.min_surfels})"
             return None
@@ -145,10 +152,12 @@ class CfearOdometry:
         """Process the next scan; returns T_world_radar (4x4) at the scan's file-name time."""
         cfg = self.cfg
         info = StepInfo(t_us=int(scan.t_us))
+        pts = self._points(scan, info)
         if self.last_t_us is None:
-            s = self._surfels(scan, info, np.zeros(3))
+            s = None if pts is None else self._surfels(pts, scan.t_us, np.zeros(3), info)
             if s is not None:
                 self.keyframes.append(make_keyframe(s, self.pose))
+                self._first = (pts, int(scan.t_us))
             self.last_t_us = int(scan.t_us)
             self._finish(info)
             return se2.to_matrix(self.pose)
@@ -162,31 +171,38 @@ class CfearOdometry:
             self.period_us = float(dt_us) if self.period_us is None else 0.9 * self.period_us + 0.1 * dt_us
 
         rel_pred = self.velocity * dt_s
-        velocity = self.velocity.copy()
         if prior is not None:
             rel_pred[2] = prior
-            velocity[2] = prior / dt_s
         pose_pred = se2.compose(self.pose, rel_pred)
-
-        s = self._surfels(scan, info, velocity)
-        pose, accepted = pose_pred, False
-        if s is not None and not self.keyframes:
+        pose, accepted, s = pose_pred, False, None
+        if pts is not None and not self.keyframes:
             info.degraded, info.reason = True, "no keyframe to register against"
-        elif s is not None:
-            t0 = time.perf_counter()
+        elif pts is not None:
             prior_theta = None if prior is None else float(pose_pred[2])
-            res = register(s, self.keyframes, pose_pred, cfg.registration, prior_theta)
-            info.registration_s = time.perf_counter() - t0
-            info.correspondences, info.rounds, info.converged = res.correspondences, res.rounds, res.converged
-            if res.correspondences < cfg.registration.min_correspondences:
-                info.degraded, info.reason = True, f"too few correspondences ({res.correspondences})"
-            else:
+            velocity = rel_pred / dt_s
+            guess = pose_pred
+            passes = cfg.compensation_passes if cfg.motion_compensation else 1
+            for _ in range(passes):
+                s = self._surfels(pts, scan.t_us, velocity, info)
+                if s is None:
+                    break
+                t0 = time.perf_counter()
+                res = register(s, self.keyframes, guess, cfg.registration, prior_theta)
+                info.registration_s += time.perf_counter() - t0
+                info.correspondences, info.converged = res.correspondences, res.converged
+                info.rounds += res.rounds
+                if res.correspondences < cfg.registration.min_correspondences:
+                    info.degraded, info.reason = True, f"too few correspondences ({res.correspondences})"
+                    break
                 rel = se2.between(self.pose, res.pose)
                 why = self._physical(rel, rel_pred, dt_s)
                 if why:
                     info.degraded, info.reason = True, f"registration diverged ({why}); kept the prior"
-                else:
-                    pose, accepted = res.pose, True
+                    break
+                pose, accepted, guess = res.pose, True, res.pose
+                velocity = rel / dt_s
+            if info.degraded:
+                pose, accepted = pose_pred, False
         if gap:
             info.degraded = True
             info.reason = "; ".join(r for r in (f"time gap {dt_s:.3f} s", info.reason) if r)
@@ -194,6 +210,12 @@ class CfearOdometry:
         if accepted:
             self.velocity = se2.between(self.pose, pose) / dt_s
             self.registered_steps += 1
+            if self._first is not None:  # the first keyframe, now with the motion known
+                fp, ft = self._first
+                s0 = self._surfels(fp, ft, self.velocity, StepInfo(t_us=ft))
+                if s0 is not None:
+                    self.keyframes[0] = make_keyframe(s0, self.keyframes[0].pose)
+                self._first = None
             self._maybe_keyframe(s, pose)
         self.pose = pose
         self.last_t_us = int(scan.t_us)

@@ -33,27 +33,57 @@ def kstrongest_indices(power: np.ndarray, k: int, z_min: float, min_bin: int = 0
     """(azimuth, bin) indices of the ``k`` strongest bins of each row with power > ``z_min``.
 
     ``power`` [A, R]; bins below ``min_bin`` and rows where ``row_mask`` is False are ignored.
-    Ties are broken arbitrarily (as by ``np.argpartition``). Results are sorted by (azimuth, bin).
+    Results are sorted by (azimuth, bin). For uint8 power (the raw scale) the selection is exact
+    with ties broken towards the nearer bin, by a per-row histogram of the bins above ``z_min``
+    (linear in their number); other dtypes use ``np.argpartition`` (ties arbitrary).
     """
     p = np.asarray(power)
-    a_n, r_n = p.shape
+    a_n = p.shape[0]
     if min_bin > 0:
         p = p[:, min_bin:]
-    k_eff = min(k, p.shape[1])
-    if k_eff <= 0 or a_n == 0:
+    if k <= 0 or a_n == 0 or p.shape[1] == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    if k_eff < p.shape[1]:
-        top = np.argpartition(p, p.shape[1] - k_eff, axis=1)[:, -k_eff:]
+    if p.dtype == np.uint8:
+        rows, cols = _kstrongest_uint8(p, k, z_min)
     else:
-        top = np.broadcast_to(np.arange(p.shape[1]), (a_n, k_eff))
-    vals = np.take_along_axis(p, top, axis=1)
-    keep = vals > z_min
+        rows, cols = _kstrongest_argpartition(p, k, z_min)
     if row_mask is not None:
-        keep &= np.asarray(row_mask, bool)[:, None]
-    rows = np.broadcast_to(np.arange(a_n)[:, None], top.shape)[keep]
-    cols = top[keep].astype(np.int64) + min_bin
+        keep = np.asarray(row_mask, bool)[rows]
+        rows, cols = rows[keep], cols[keep]
+    return rows, cols + min_bin
+
+
+def _kstrongest_argpartition(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
+    a_n, r_n = p.shape
+    k_eff = min(k, r_n)
+    top = np.argpartition(p, r_n - k_eff, axis=1)[:, -k_eff:] if k_eff < r_n else np.broadcast_to(
+        np.arange(r_n), (a_n, r_n))
+    keep = np.take_along_axis(p, top, axis=1) > z_min
+    rows = np.broadcast_to(np.arange(a_n)[:, None], top.shape)[keep].astype(np.int64)
+    cols = top[keep].astype(np.int64)
     order = np.lexsort((cols, rows))
-    return rows[order].astype(np.int64), cols[order]
+    return rows[order], cols[order]
+
+
+def _kstrongest_uint8(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
+    a_n, r_n = p.shape
+    flat = np.ascontiguousarray(p).reshape(-1)
+    cand = np.flatnonzero(flat > z_min)  # row-major: sorted by (row, bin)
+    rows = cand // r_n
+    vals = flat[cand].astype(np.int64)
+    hist = np.bincount(rows * 256 + vals, minlength=a_n * 256).reshape(a_n, 256)
+    at_least = np.cumsum(hist[:, ::-1], axis=1)[:, ::-1]  # [A, 256]: bins with value >= v
+    tau = np.count_nonzero(at_least >= k, axis=1) - 1  # per row: the k-th largest value (-1: fewer than k)
+    above = np.where(tau >= 0, at_least[np.arange(a_n), np.clip(tau + 1, 0, 255)] * (tau < 255), 0)
+    need = k - above  # ties at tau to take, nearest bins first
+    t_row = tau[rows]
+    tie = vals == t_row
+    tie_cum = np.cumsum(tie)
+    starts = np.searchsorted(rows, np.arange(a_n))
+    before = np.concatenate([[0], tie_cum])[starts]
+    rank = tie_cum - before[rows]
+    keep = (vals > t_row) | (tie & (rank <= need[rows]))
+    return rows[keep].astype(np.int64), (cand[keep] % r_n).astype(np.int64)
 
 
 def kstrongest_image(power: np.ndarray, k: int, z_min: float, min_bin: int = 0) -> np.ndarray:

@@ -73,8 +73,8 @@ def compute_surfels(xy_m: np.ndarray, intensity: np.ndarray, *, resolution_m: fl
         return Surfels.empty()
     w_pt = np.maximum(np.asarray(intensity, np.float64) - z_min, 1e-6)
     cell = np.floor(xy / resolution_m).astype(np.int64)
-    _, inv = np.unique(cell, axis=0, return_inverse=True)
-    inv = inv.reshape(-1)
+    cell -= cell.min(axis=0)
+    _, inv = np.unique(cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1], return_inverse=True)
     n_cells = int(inv.max()) + 1
     cnt = np.bincount(inv, minlength=n_cells).astype(np.float64)
     samples = np.stack([np.bincount(inv, xy[:, 0], n_cells), np.bincount(inv, xy[:, 1], n_cells)], 1) / cnt[:, None]
