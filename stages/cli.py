@@ -24,6 +24,8 @@ def _root() -> None:
 # (subcommand, module under stages/) in pipeline order. A new stage is one line here.
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
+    ("run_odometry", "run_odometry"),
+    ("evaluate_odometry", "evaluate_odometry"),
 ]
 
 for _name, _module in STAGES:

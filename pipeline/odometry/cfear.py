@@ -236,3 +236,20 @@ class CfearOdometry:
         if info.degraded:
             log.info("scan %d degraded: %s", info.t_us, info.reason)
         self.log.append(info)
+
+
+def run_sequence(scans, cfg: CfearConfig, priors: np.ndarray | None = None, progress: bool = False
+                 ) -> tuple[np.ndarray, np.ndarray, list[StepInfo]]:
+    """Odometry over an iterable of scans: (t_us [S], T_world_radar [S, 4, 4], per-scan log).
+
+    ``priors`` [S]: gyro rotation from the previous scan (NaN or None: no prior for that scan).
+    """
+    from tqdm import tqdm
+
+    odo = CfearOdometry(cfg)
+    t_us, poses = [], []
+    for i, scan in enumerate(tqdm(scans, disable=not progress, desc="odometry", unit="scan")):
+        p = None if priors is None or not np.isfinite(priors[i]) else float(priors[i])
+        poses.append(odo.step(scan, p))
+        t_us.append(int(scan.t_us))
+    return np.asarray(t_us, np.int64), np.asarray(poses).reshape(-1, 4, 4), odo.log

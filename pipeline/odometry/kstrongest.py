@@ -86,6 +86,11 @@ def _kstrongest_uint8(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, 
     return rows[keep].astype(np.int64), (cand[keep] % r_n).astype(np.int64)
 
 
+def min_bin_for(min_range_m: float, resolution_m: float) -> int:
+    """First range bin whose centre is at least ``min_range_m`` away."""
+    return max(0, int(np.ceil(min_range_m / resolution_m - 0.5))) if min_range_m > 0 else 0
+
+
 def kstrongest_image(power: np.ndarray, k: int, z_min: float, min_bin: int = 0) -> np.ndarray:
     """[A, R] copy of ``power`` keeping only the k strongest bins above ``z_min`` per azimuth (rest 0)."""
     rows, cols = kstrongest_indices(power, k, z_min, min_bin)
@@ -101,8 +106,7 @@ def kstrongest_points(scan: RadarScan, k: int, z_min: float, min_range_m: float 
     ``row_mask`` [A] bool drops whole azimuths (invalid or saturated rows).
     """
     pw = scan.power if power is None else power
-    min_bin = int(np.ceil(min_range_m / scan.resolution_m - 0.5)) if min_range_m > 0 else 0
-    rows, cols = kstrongest_indices(pw, k, z_min, max(min_bin, 0), row_mask)
+    rows, cols = kstrongest_indices(pw, k, z_min, min_bin_for(min_range_m, scan.resolution_m), row_mask)
     r = (cols + 0.5) * scan.resolution_m
     az = scan.azimuth_rad[rows]
     xy = np.stack([r * np.cos(az), r * np.sin(az)], axis=1)

@@ -114,3 +114,58 @@ def render_scan(walls: np.ndarray, traj: Trajectory, t_us: int, rng: np.random.G
     power = np.clip(np.round(power), 0, 255).astype(np.uint8)
     return RadarScan(t_us=int(t_us), azimuth_t_us=az_t, encoder=encoder, valid=np.ones(azimuths, bool),
                      power=power, resolution_m=resolution_m)
+
+
+# Boreas-like calibration: lidar x forward, y left, z up; radar z down; applanix x right, y forward, z up.
+T_RADAR_LIDAR = np.diag([1.0, -1.0, -1.0, 1.0])
+T_APPLANIX_LIDAR = np.array([[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
+ENU_ORIGIN = np.array([620000.0, 4840000.0, 80.0])
+
+
+def T_enu_world() -> np.ndarray:
+    """The radar world of :class:`Trajectory` (z down) placed in ENU."""
+    T = np.diag([1.0, -1.0, -1.0, 1.0])
+    T[:3, 3] = ENU_ORIGIN
+    return T
+
+
+def write_sequence(root, traj: Trajectory, walls: np.ndarray, scan_t_us: np.ndarray, rng: np.random.Generator, *,
+                   bins: int = 1200, gyro_bias_rps: float = 0.003, gyro_noise_rps: float = 0.002,
+                   imu_rate_hz: float = 100.0, **render_kw) -> None:
+    """Write a Boreas-layout sequence folder: radar PNGs, radar poses (ground truth), IMU and calibration.
+
+    Radar resolution follows the Boreas date rule of ``scan_t_us``.
+    """
+    from pathlib import Path
+
+    from pipeline.io.boreas import ImuTable, PoseTable, rpy_from_rot, write_calib, write_imu_csv, write_poses_csv
+    from pipeline.io.radar_png import boreas_resolution_m, write_radar_png
+
+    root = Path(root)
+    res = boreas_resolution_m(int(scan_t_us[0]))
+    for t in scan_t_us:
+        write_radar_png(root / "radar" / f"{int(t)}.png",
+                        render_scan(walls, traj, int(t), rng, bins=bins, resolution_m=res, **render_kw))
+    poses = traj.pose(scan_t_us)
+    T_w_r = np.stack([se2.to_matrix(p) for p in poses])
+    T_enu_r = T_enu_world() @ T_w_r
+    roll, pitch, heading = rpy_from_rot(T_enu_r[:, :3, :3])
+    n = len(scan_t_us)
+    write_poses_csv(root / "applanix" / "radar_poses.csv",
+                    PoseTable(np.asarray(scan_t_us, np.int64), T_enu_r[:, :3, 3], np.zeros((n, 3)),
+                              np.stack([roll, pitch, heading], 1), np.zeros((n, 3))))
+    t_imu = np.arange(int(scan_t_us[0]) - 500_000, int(scan_t_us[-1]) + 500_000, int(1e6 / imu_rate_hz))
+    p = traj.pose(t_imu)
+    dt = 1.0 / imu_rate_hz
+    yaw_rate = np.gradient(np.unwrap(p[:, 2]), dt)
+    speed = np.hypot(*np.gradient(p[:, :2], dt, axis=0).T)
+    accel_fwd = np.gradient(speed, dt)
+    w_radar = np.stack([np.zeros_like(yaw_rate), np.zeros_like(yaw_rate), yaw_rate], 1)
+    R_ar = T_APPLANIX_LIDAR[:3, :3] @ T_RADAR_LIDAR[:3, :3].T
+    w_app = w_radar @ R_ar.T
+    w_app[:, 2] += gyro_bias_rps + rng.normal(0, gyro_noise_rps, len(t_imu))
+    acc = np.stack([speed * yaw_rate, accel_fwd, np.full_like(speed, 9.81)], 1) + rng.normal(0, 0.02, (len(t_imu), 3))
+    write_imu_csv(root / "applanix" / "imu.csv", ImuTable(t_imu.astype(np.int64), w_app, acc))
+    write_calib(root / "calib" / "T_radar_lidar.txt", T_RADAR_LIDAR)
+    write_calib(root / "calib" / "T_applanix_lidar.txt", T_APPLANIX_LIDAR)
+    (root / "lidar").mkdir(parents=True, exist_ok=True)
