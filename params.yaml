@@ -51,4 +51,4 @@ evaluate_odometry:           # KITTI drift of every variant over data.test
   best: only_building_imu    # the variant whose gain Fig. 10 shows
   mse_variant: only_building # masked radar compared with raw radar (k-strongest MSE) in Fig. 10
   metrics_path: data/metrics/odometry.json
-  report_dir: data/reports/odometry   # table2.md, trajectory_<seq>.png, fig10_mse.png
+  report_dir: data/reports/odometry   # table2.md, trajectories/<seq>.png, fig10_mse.png, fig10.json

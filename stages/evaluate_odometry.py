@@ -4,8 +4,8 @@ Reads ``<odometry.out_dir>/<variant>/<seq>.txt`` and the ground truth ``applanix
 (evaluation is the only stage that reads it). Writes the DVC metrics JSON (flat keys
 ``<variant>/<seq>/trans_drift_pct``, ``.../rot_drift_deg_per_100m``, ``<variant>/mean/...`` = mean
 of the per-sequence figures as pyboreas reports, ``<variant>/pooled/...`` = all segments pooled as
-the KITTI devkit reports), and in ``report_dir``: ``table2.md``, ``trajectory_<seq>.png``,
-``fig10_mse.png`` + ``fig10.json``.
+the KITTI devkit reports), and in ``report_dir``: ``table2.md``, ``trajectories/<seq>.png``,
+``fig10_mse.png`` + ``fig10.json``, ``config.json``.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
             aligned = Tg[0] @ np.linalg.inv(Tp[0]) @ Tp  # start both at the first ground-truth pose
             xy_runs[v] = aligned[:, :2, 3]
             xy_gt = Tg[:, :2, 3] if xy_gt is None or len(Tg) > len(xy_gt) else xy_gt
-        plot_trajectories(report / f"trajectory_{s}.png", s, xy_gt, xy_runs, LABELS)
+        plot_trajectories(report / "trajectories" / f"{s}.png", s, xy_gt, xy_runs, LABELS)
     for v in ev.variants:
         m, pool = mean_over_sequences([drift[v][s] for s in seqs]), pooled(segs[v])
         drift[v]["mean"] = m
