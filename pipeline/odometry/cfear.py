@@ -182,10 +182,12 @@ class CfearOdometry:
             velocity = rel_pred / dt_s
             guess = pose_pred
             passes = cfg.compensation_passes if cfg.motion_compensation else 1
-            for _ in range(passes):
+            for k in range(passes):
                 s = self._surfels(pts, scan.t_us, velocity, info)
                 if s is None:
                     break
+                if k > 0 and self._first is not None:
+                    self._rebuild_first_keyframe(velocity)
                 t0 = time.perf_counter()
                 res = register(s, self.keyframes, guess, cfg.registration, prior_theta)
                 info.registration_s += time.perf_counter() - t0
@@ -211,16 +213,20 @@ class CfearOdometry:
             self.velocity = se2.between(self.pose, pose) / dt_s
             self.registered_steps += 1
             if self._first is not None:  # the first keyframe, now with the motion known
-                fp, ft = self._first
-                s0 = self._surfels(fp, ft, self.velocity, StepInfo(t_us=ft))
-                if s0 is not None:
-                    self.keyframes[0] = make_keyframe(s0, self.keyframes[0].pose)
+                self._rebuild_first_keyframe(self.velocity)
                 self._first = None
             self._maybe_keyframe(s, pose)
         self.pose = pose
         self.last_t_us = int(scan.t_us)
         self._finish(info)
         return se2.to_matrix(pose)
+
+    def _rebuild_first_keyframe(self, velocity: np.ndarray) -> None:
+        """Re-compensate the first scan's keyframe (taken before any motion was known) with ``velocity``."""
+        fp, ft = self._first
+        s0 = self._surfels(fp, ft, velocity, StepInfo(t_us=ft))
+        if s0 is not None:
+            self.keyframes[0] = make_keyframe(s0, self.keyframes[0].pose)
 
     def _maybe_keyframe(self, s: Surfels | None, pose: np.ndarray) -> None:
         if s is None:
