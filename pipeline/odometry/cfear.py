@@ -133,7 +133,11 @@ class CfearOdometry:
         return s
 
     def _physical(self, rel: np.ndarray, rel_pred: np.ndarray, dt_s: float) -> str:
-        """Empty string if the relative motion ``rel`` over ``dt_s`` is physically plausible, else why not."""
+        """Empty string if the relative motion ``rel`` over ``dt_s`` is physically plausible, else why not.
+
+        Speed and yaw rate are always checked; the change of velocity against the prediction only once
+        the motion is known and the previous scan was registered (so that odometry can re-acquire).
+        """
         cfg = self.cfg
         speed = np.hypot(rel[0], rel[1]) / dt_s
         if speed > cfg.max_speed_mps:
@@ -141,7 +145,7 @@ class CfearOdometry:
         yaw_rate = abs(rel[2]) / dt_s
         if yaw_rate > cfg.max_yaw_rate_rps:
             return f"yaw rate {yaw_rate:.2f} rad/s > {cfg.max_yaw_rate_rps:g}"
-        if self.registered_steps >= 2:
+        if self.registered_steps >= 2 and not (self.log and self.log[-1].degraded):
             accel = np.hypot(rel[0] - rel_pred[0], rel[1] - rel_pred[1]) / dt_s**2
             if accel > cfg.max_accel_mps2:
                 return f"acceleration {accel:.1f} m/s^2 > {cfg.max_accel_mps2:g}"

@@ -1,0 +1,67 @@
+"""Gyro yaw prior: frames (radar z down), bias from a stationary start, integration between scans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.io.boreas import ImuTable
+from pipeline.odometry.gyro import estimate_bias, gyro_priors, integrate_between, radar_yaw_rate
+from pipeline.odometry.synthetic import T_APPLANIX_LIDAR, T_RADAR_LIDAR
+
+T0 = 1_633_082_400_000_000
+
+
+def _imu(rate_z_applanix: np.ndarray, accel: np.ndarray | None = None, hz: float = 100.0) -> ImuTable:
+    n = len(rate_z_applanix)
+    t = T0 + np.arange(n, dtype=np.int64) * int(1e6 / hz)
+    w = np.zeros((n, 3))
+    w[:, 2] = rate_z_applanix
+    acc = np.tile([0.0, 0.0, 9.81], (n, 1)) if accel is None else accel
+    return ImuTable(t, w, acc)
+
+
+def test_radar_yaw_rate_flips_sign_of_an_up_gyro():
+    imu = _imu(np.full(10, 0.2))
+    np.testing.assert_allclose(radar_yaw_rate(imu, T_RADAR_LIDAR, T_APPLANIX_LIDAR), -0.2)
+    # a radar mounted z-up (identity calibrations) keeps the sign
+    np.testing.assert_allclose(radar_yaw_rate(imu, np.eye(4), np.eye(4)), 0.2)
+
+
+def test_integration_of_a_constant_rate():
+    rate = np.full(1000, 0.3)
+    imu = _imu(rate)
+    q = T0 + 100_000 + np.arange(30) * 250_000
+    d = integrate_between(imu.t_us, rate, q, bias=0.1)
+    assert d[0] == 0.0
+    np.testing.assert_allclose(d[1:], 0.2 * 0.25, rtol=1e-9)
+    outside = integrate_between(imu.t_us, rate, np.array([T0 - 10, T0 + 100_000]))
+    assert np.isnan(outside[1])
+
+
+def test_bias_from_a_stationary_start_only():
+    rng = np.random.default_rng(0)
+    n_still, n = 300, 1500
+    bias = 0.004
+    rate = bias + rng.normal(0, 0.001, n)
+    rate[n_still:] += 0.2 * np.sin(np.arange(n - n_still) / 50.0)
+    acc = np.tile([0.0, 0.0, 9.81], (n, 1)) + rng.normal(0, 0.02, (n, 3))
+    acc[n_still:, 1] += 1.5  # the vehicle pulls away
+    imu = _imu(rate, acc)
+    assert estimate_bias(imu, rate) == pytest.approx(bias, abs=3e-4)
+    # no stationary start: bias 0
+    moving = acc.copy()
+    moving[:, 1] += 1.5 * np.sin(np.arange(n) / 20.0)
+    assert estimate_bias(_imu(rate, moving), rate) == 0.0
+
+
+def test_priors_in_the_radar_frame_with_bias_removed():
+    n = 1200
+    rate_app = np.full(n, 0.002)  # bias only: still for the first 4 s
+    rate_app[400:] += 0.25  # then a left turn (applanix z up)
+    acc = np.tile([0.0, 0.0, 9.81], (n, 1))
+    acc[400:, 1] += 1.0
+    imu = _imu(rate_app, acc)
+    q = T0 + 4_200_000 + np.arange(10) * 250_000
+    pri = gyro_priors(imu, T_RADAR_LIDAR, T_APPLANIX_LIDAR, q)
+    np.testing.assert_allclose(pri[1:], -0.25 * 0.25, rtol=1e-6)  # radar z down: negative
