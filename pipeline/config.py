@@ -112,12 +112,13 @@ class EvaluateOdometryParams(Section):
 
     variants: list[str] = Field(default_factory=lambda: [
         "cfear3", "none_removed", "vehicle_removed", "only_building",
-        "imu", "none_removed_imu", "vehicle_removed_imu", "only_building_imu"], description="table rows, in order")
+        "imu", "none_removed_imu", "vehicle_removed_imu", "only_building_imu"],
+        description="table rows, in order")
     step: int = Field(4, ge=1, description="a segment starts every `step` frames")
     planar: bool = Field(True, description="2-D (SE(2)) errors, as for radar")
     baseline: str = "cfear3"
     best: str = Field("only_building_imu", description="variant whose gain over the baseline Fig. 10 plots")
-    mse_variant: str = Field("only_building", description="masked radar compared with the raw radar in Fig. 10")
+    mse_variant: str = Field("only_building", description="masked radar compared with raw radar (Fig. 10)")
     metrics_path: str = "data/metrics/odometry.json"
     report_dir: str = "data/reports/odometry"
 

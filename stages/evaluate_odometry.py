@@ -31,7 +31,14 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
     from pipeline.errors import ConfigError, DataFormatError
     from pipeline.io.odometry_format import read_boreas_odometry
     from pipeline.io.sequence import open_sequence
-    from pipeline.metrics.drift import Drift, mean_over_sequences, planar_ground_truth, pooled, segment_errors, summarize
+    from pipeline.metrics.drift import (
+        Drift,
+        mean_over_sequences,
+        planar_ground_truth,
+        pooled,
+        segment_errors,
+        summarize,
+    )
     from pipeline.metrics.odometry_report import plot_mse_vs_improvement, plot_trajectories, table2_markdown
     from pipeline.odometry.variants import LABELS
 
@@ -49,7 +56,9 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
         seq = open_sequence(Path(cfg.data.raw_dir) / s, cfg.data.dataset)
         gt = seq.radar_poses()
         if gt is None:
-            raise DataFormatError(seq.root / "applanix" / "radar_poses.csv", "ground-truth radar poses are missing")
+            raise DataFormatError(
+                seq.root / "applanix" / "radar_poses.csv", "ground-truth radar poses are missing"
+            )
         T_gt_all = planar_ground_truth(gt.rpy_rad, gt.xyz_enu_m) if ev.planar else gt.T_enu_sensor()
         xy_runs = {}
         xy_gt = None
@@ -57,11 +66,17 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
             t_pred, T_pred = read_boreas_odometry(Path(od.out_dir) / v / f"{s}.txt")
             common, i_gt, i_pr = np.intersect1d(gt.t_us, t_pred, return_indices=True)
             if len(common) < 2:
-                raise DataFormatError(Path(od.out_dir) / v / f"{s}.txt",
-                                      f"only {len(common)} of its times match the ground truth of {s}")
+                raise DataFormatError(
+                    Path(od.out_dir) / v / f"{s}.txt",
+                    f"only {len(common)} of its times match the ground truth of {s}",
+                )
             if len(common) < len(t_pred):
-                log.warning("%s/%s: %d predicted times have no ground truth and are not evaluated",
-                            v, s, len(t_pred) - len(common))
+                log.warning(
+                    "%s/%s: %d predicted times have no ground truth and are not evaluated",
+                    v,
+                    s,
+                    len(t_pred) - len(common),
+                )
             Tg, Tp = T_gt_all[i_gt], T_pred[i_pr]
             seg = segment_errors(Tg, Tp, step=ev.step, planar_2d=ev.planar)
             d = summarize(seg)
@@ -93,18 +108,31 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
             try:
                 mse.append(float(json.loads(path.read_text())["kstrongest_mse"]))
             except FileNotFoundError:
-                raise DataFormatError(path, "missing (run_odometry writes it for semantic variants)") from None
+                raise DataFormatError(
+                    path, "missing (run_odometry writes it for semantic variants)"
+                ) from None
             b, g = drift[ev.baseline][s].trans_pct, drift[ev.best][s].trans_pct
             imp.append(100 * (b - g) / b)
             metrics[f"{ev.mse_variant}/{s}/kstrongest_mse"] = mse[-1]
         plot_mse_vs_improvement(report / "fig10_mse.png", seqs, mse, imp)
-        write_text_atomic(report / "fig10.json", json.dumps(
-            [{"sequence": s, "kstrongest_mse": m, "trans_improvement_pct": i} for s, m, i in zip(seqs, mse, imp,
-                                                                                                strict=True)],
-            indent=2) + "\n")
+        write_text_atomic(
+            report / "fig10.json",
+            json.dumps(
+                [
+                    {"sequence": s, "kstrongest_mse": m, "trans_improvement_pct": i}
+                    for s, m, i in zip(seqs, mse, imp, strict=True)
+                ],
+                indent=2,
+            )
+            + "\n",
+        )
     else:
-        log.info("Fig. 10 skipped: evaluate_odometry.variants lacks %s, %s or %s", ev.mse_variant, ev.baseline,
-                 ev.best)
+        log.info(
+            "Fig. 10 skipped: evaluate_odometry.variants lacks %s, %s or %s",
+            ev.mse_variant,
+            ev.baseline,
+            ev.best,
+        )
     clean = {k: (float(v) if np.isfinite(v) else None) for k, v in metrics.items()}
     write_text_atomic(Path(ev.metrics_path), json.dumps(clean, indent=2, sort_keys=True) + "\n")
     save_resolved(report, data=cfg.data, odometry=od, evaluate_odometry=ev)

@@ -26,25 +26,46 @@ def cfear_config(p):  # p: pipeline.config.OdometryParams
     from pipeline.odometry.cfear import CfearConfig
     from pipeline.odometry.registration import RegistrationConfig
 
-    reg = RegistrationConfig(cost=p.cost, loss=p.loss, loss_scale=p.loss_scale, radius_m=p.radius_m,
-                             radius_first_m=p.radius_first_m, max_normal_angle_deg=p.max_normal_angle_deg,
-                             max_rounds=p.max_rounds, iterations_per_round=p.iterations_per_round,
-                             prior_sigma_rad=p.gyro_sigma_rad)
-    return CfearConfig(k=p.k, z_min=p.z_min, min_range_m=p.min_range_m, resolution_m=p.resolution_m,
-                       min_points=p.min_points, max_condition=p.max_condition, keyframes=p.keyframes,
-                       keyframe_dist_m=p.keyframe_dist_m, keyframe_rot_deg=p.keyframe_rot_deg,
-                       motion_compensation=p.motion_compensation, compensation_passes=p.compensation_passes,
-                       max_speed_mps=p.max_speed_mps, max_yaw_rate_rps=p.max_yaw_rate_rps,
-                       max_accel_mps2=p.max_accel_mps2, saturated_row_fraction=p.saturated_row_fraction,
-                       saturated_scan_fraction=p.saturated_scan_fraction, gap_factor=p.gap_factor,
-                       min_surfels=p.min_surfels, registration=reg)
+    reg = RegistrationConfig(
+        cost=p.cost,
+        loss=p.loss,
+        loss_scale=p.loss_scale,
+        radius_m=p.radius_m,
+        radius_first_m=p.radius_first_m,
+        max_normal_angle_deg=p.max_normal_angle_deg,
+        max_rounds=p.max_rounds,
+        iterations_per_round=p.iterations_per_round,
+        prior_sigma_rad=p.gyro_sigma_rad,
+    )
+    return CfearConfig(
+        k=p.k,
+        z_min=p.z_min,
+        min_range_m=p.min_range_m,
+        resolution_m=p.resolution_m,
+        min_points=p.min_points,
+        max_condition=p.max_condition,
+        keyframes=p.keyframes,
+        keyframe_dist_m=p.keyframe_dist_m,
+        keyframe_rot_deg=p.keyframe_rot_deg,
+        motion_compensation=p.motion_compensation,
+        compensation_passes=p.compensation_passes,
+        max_speed_mps=p.max_speed_mps,
+        max_yaw_rate_rps=p.max_yaw_rate_rps,
+        max_accel_mps2=p.max_accel_mps2,
+        saturated_row_fraction=p.saturated_row_fraction,
+        saturated_scan_fraction=p.saturated_scan_fraction,
+        gap_factor=p.gap_factor,
+        min_surfels=p.min_surfels,
+        registration=reg,
+    )
 
 
 @cli_errors
 def main(
     sequence: Annotated[str, typer.Option(help="sequence name (a folder under data.raw_dir)")],
-    variant: Annotated[str, typer.Option(help="cfear3 | imu | none_removed | vehicle_removed | only_building "
-                                              "| <mask>_imu")],
+    variant: Annotated[
+        str, typer.Option(help="cfear3 | imu | none_removed | vehicle_removed | only_building | <mask>_imu")
+    ],
     params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PARAMS,
 ) -> None:
     """Run CFEAR-3 odometry on one sequence for one variant and write its trajectory."""
@@ -71,12 +92,20 @@ def main(
     if var.imu:
         imu = seq.imu()
         if imu is None or not hasattr(seq, "T_applanix_lidar"):
-            raise DataFormatError(seq.root / "applanix" / "imu.csv",
-                                  f"variant {variant!r} needs IMU data and calib/T_applanix_lidar.txt")
+            raise DataFormatError(
+                seq.root / "applanix" / "imu.csv",
+                f"variant {variant!r} needs IMU data and calib/T_applanix_lidar.txt",
+            )
         from pipeline.odometry.gyro import gyro_priors
 
-        priors = gyro_priors(imu, seq.T_radar_lidar(), seq.T_applanix_lidar(), times,
-                             estimate_bias_from_start=p.gyro_bias_from_start, min_still_s=p.gyro_min_still_s)
+        priors = gyro_priors(
+            imu,
+            seq.T_radar_lidar(),
+            seq.T_applanix_lidar(),
+            times,
+            estimate_bias_from_start=p.gyro_bias_from_start,
+            min_still_s=p.gyro_min_still_s,
+        )
 
     masked = None
     mse: list[float] = []
@@ -108,11 +137,18 @@ def main(
     from pipeline.atomic import write_text_atomic
 
     fields = [f.name for f in dataclasses.fields(steps[0])] if steps else []
-    rows = [",".join(fields)] + [",".join(str(getattr(s, f)).replace(",", ";") for f in fields) for s in steps]
+    rows = [",".join(fields)] + [
+        ",".join(str(getattr(s, f)).replace(",", ";") for f in fields) for s in steps
+    ]
     write_text_atomic(aux / "log.csv", "\n".join(rows) + "\n")
     if var.semantic:
-        write_text_atomic(aux / "kstrongest_mse.json", json.dumps(
-            {"kstrongest_mse": float(np.mean(mse)) if mse else float("nan"), "scans": len(mse)}, indent=2) + "\n")
+        write_text_atomic(
+            aux / "kstrongest_mse.json",
+            json.dumps(
+                {"kstrongest_mse": float(np.mean(mse)) if mse else float("nan"), "scans": len(mse)}, indent=2
+            )
+            + "\n",
+        )
     save_resolved(aux, data=cfg.data, odometry=p)
     write_boreas_odometry(out_dir / f"{sequence}.txt", t_us, T)
 

@@ -73,7 +73,7 @@ def _saturated(scan):
 def test_degraded_scans_continue_on_the_prior(drive, spoil, reason):
     traj, scans = drive
     bad = 20
-    seq = list(scans[:bad]) + [spoil(scans[bad])] + list(scans[bad + 1:])
+    seq = list(scans[:bad]) + [spoil(scans[bad])] + list(scans[bad + 1 :])
     t_us, T, log = run_sequence(seq, CfearConfig())
     assert log[bad].degraded and reason in log[bad].reason
     assert sum(s.degraded for s in log) == 1

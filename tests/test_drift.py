@@ -61,8 +61,10 @@ def test_matches_pyboreas_eval_odom_on_files(tmp_path):
     for name, n in (("boreas-2021-01-01-10-00", 420), ("boreas-2021-02-02-11-00", 360)):
         rpy, xyz = _drive(rng, n)
         t_us = T0 + np.arange(n, dtype=np.int64) * 250_000
-        write_poses_csv(gt_root / name / "applanix" / "radar_poses.csv",
-                        PoseTable(t_us, xyz, np.zeros((n, 3)), rpy, np.zeros((n, 3))))
+        write_poses_csv(
+            gt_root / name / "applanix" / "radar_poses.csv",
+            PoseTable(t_us, xyz, np.zeros((n, 3)), rpy, np.zeros((n, 3))),
+        )
         T_gt = planar_ground_truth(rpy, xyz)
         T_pred = _noisy_prediction(rng, T_gt, three_d=False)
         write_boreas_odometry(pred_root / f"{name}.txt", t_us, T_pred)
@@ -121,7 +123,12 @@ def test_constant_yaw_drift_on_a_straight_line():
     T_gt[:, 0, 3] = np.arange(n) * step_m
     T_pred = T_gt.copy()
     ang = w * step_m * np.arange(n)
-    T_pred[:, 0, 0], T_pred[:, 0, 1], T_pred[:, 1, 0], T_pred[:, 1, 1] = np.cos(ang), -np.sin(ang), np.sin(ang), np.cos(ang)
+    T_pred[:, 0, 0], T_pred[:, 0, 1], T_pred[:, 1, 0], T_pred[:, 1, 1] = (
+        np.cos(ang),
+        -np.sin(ang),
+        np.sin(ang),
+        np.cos(ang),
+    )
     seg = segment_errors(T_gt, T_pred, step=4)
     covered = (np.floor(seg.length_m / step_m) + 1) * step_m
     assert np.allclose(seg.r_err, w * covered / seg.length_m, rtol=1e-9)

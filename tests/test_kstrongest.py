@@ -47,8 +47,14 @@ def test_points_follow_the_bin_and_azimuth_conventions():
     power[3, 50] = 90
     power[3, 51] = 50  # below z_min
     enc = np.array([0, 1400, 2800, 4200], np.uint16)  # 0, 90, 180, 270 degrees
-    scan = RadarScan(t_us=1000, azimuth_t_us=np.array([900, 950, 1000, 1050]), encoder=enc,
-                     valid=np.ones(4, bool), power=power, resolution_m=0.5)
+    scan = RadarScan(
+        t_us=1000,
+        azimuth_t_us=np.array([900, 950, 1000, 1050]),
+        encoder=enc,
+        valid=np.ones(4, bool),
+        power=power,
+        resolution_m=0.5,
+    )
     pts = kstrongest_points(scan, k=3, z_min=60)
     assert len(pts) == 2
     np.testing.assert_allclose(pts.xy_m[0], [0.0, 10.5 * 0.5], atol=1e-12)  # 90 deg: +y

@@ -33,4 +33,8 @@ def test_default_variants_are_the_table_rows():
     assert set(p.odometry.raw_variants + p.odometry.semantic_variants) == set(ALL_VARIANTS)
     assert set(p.evaluate_odometry.variants) == set(ALL_VARIANTS)
     assert [parse_variant(v).imu for v in ("cfear3", "imu", "only_building", "only_building_imu")] == [
-        False, True, False, True]
+        False,
+        True,
+        False,
+        True,
+    ]

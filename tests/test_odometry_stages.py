@@ -40,8 +40,11 @@ def project(tmp_path_factory):
     params = yaml.safe_load(open("params.yaml"))
     params["data"].update(raw_dir=str(root / "raw"), work_dir=str(root / "work"), sequences=[SEQ], test=[SEQ])
     params["odometry"]["out_dir"] = str(root / "odometry")
-    params["evaluate_odometry"].update(variants=VARIANTS, metrics_path=str(root / "metrics" / "odometry.json"),
-                                       report_dir=str(root / "reports"))
+    params["evaluate_odometry"].update(
+        variants=VARIANTS,
+        metrics_path=str(root / "metrics" / "odometry.json"),
+        report_dir=str(root / "reports"),
+    )
     (root / "params.yaml").write_text(yaml.safe_dump(params))
     return root
 

@@ -13,8 +13,10 @@ from pipeline.store import atomic_store, write_dense
 def _store(path, n=4, shape=(8, 16)):
     rng = np.random.default_rng(0)
     t = 1_633_082_400_000_000 + np.arange(n, dtype=np.int64) * 250_000
-    data = {m: rng.integers(0, 256, (n, *shape)).astype(np.uint8)
-            for m in ("none_removed", "vehicle_removed", "only_building")}
+    data = {
+        m: rng.integers(0, 256, (n, *shape)).astype(np.uint8)
+        for m in ("none_removed", "vehicle_removed", "only_building")
+    }
     with atomic_store(path) as g:
         write_dense(g, "t_us", t)
         for m, d in data.items():

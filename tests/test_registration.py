@@ -40,7 +40,9 @@ def _setup(seed: int, true_pose: np.ndarray, moved: int = 0):
     return src, [make_keyframe(tgt, np.zeros(3))]
 
 
-@pytest.mark.parametrize("cost,loss", [("p2l", "cauchy"), ("p2l", "huber"), ("p2d", "cauchy"), ("p2d", "huber")])
+@pytest.mark.parametrize(
+    "cost,loss", [("p2l", "cauchy"), ("p2l", "huber"), ("p2d", "cauchy"), ("p2d", "huber")]
+)
 def test_recovers_known_motion(cost, loss):
     true = np.array([1.2, -0.7, np.deg2rad(3.0)])
     src, kfs = _setup(0, true)

@@ -53,9 +53,13 @@ def _parse(path: Path, expect_cols: tuple[int, ...]) -> np.ndarray:
     except ValueError as exc:
         raise DataFormatError(path, f"malformed row: {exc}") from exc
     if data.shape[1] not in expect_cols:
-        raise DataFormatError(path, f"rows have {data.shape[1]} fields, expected {' or '.join(map(str, expect_cols))}")
+        raise DataFormatError(
+            path, f"rows have {data.shape[1]} fields, expected {' or '.join(map(str, expect_cols))}"
+        )
     if not np.all(np.isfinite(data)):
-        raise DataFormatError(path, f"non-finite value on row {int(np.argwhere(~np.isfinite(data))[0, 0]) + 1}")
+        raise DataFormatError(
+            path, f"non-finite value on row {int(np.argwhere(~np.isfinite(data))[0, 0]) + 1}"
+        )
     return data
 
 

@@ -21,8 +21,14 @@ KITTI_LENGTHS_M = (100, 200, 300, 400, 500, 600, 700, 800)
 
 def _skew(v: np.ndarray) -> np.ndarray:
     z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1), np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], -1),
+            np.stack([v[..., 2], z, -v[..., 0]], -1),
+            np.stack([-v[..., 1], v[..., 0], z], -1),
+        ],
+        -2,
+    )
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
@@ -85,7 +91,8 @@ def path_length_m(T_world_sensor: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Segments:
-    """Every evaluated segment: ``first`` frame, ``length_m``, errors per metre (``t_err`` m/m, ``r_err`` rad/m)."""
+    """Every evaluated segment: ``first`` frame, ``length_m``, errors per metre (``t_err`` m/m,
+    ``r_err`` rad/m)."""
 
     first: np.ndarray
     length_m: np.ndarray
@@ -106,8 +113,14 @@ class Drift:
     per_length: dict[int, tuple[float, float]] = field(default_factory=dict)  # length -> (pct, deg/100 m)
 
 
-def segment_errors(T_gt: np.ndarray, T_pred: np.ndarray, *, step: int = 4, planar_2d: bool = True,
-                   lengths_m: tuple[int, ...] = KITTI_LENGTHS_M) -> Segments:
+def segment_errors(
+    T_gt: np.ndarray,
+    T_pred: np.ndarray,
+    *,
+    step: int = 4,
+    planar_2d: bool = True,
+    lengths_m: tuple[int, ...] = KITTI_LENGTHS_M,
+) -> Segments:
     """Segment errors of predicted poses against ground truth, both [N, 4, 4] ``T_world_sensor``
     at the same times (the two worlds need not coincide)."""
     T_gt, T_pred = np.asarray(T_gt, float), np.asarray(T_pred, float)
@@ -140,7 +153,10 @@ def summarize(seg: Segments) -> Drift:
     per = {}
     for length in np.unique(seg.length_m):
         sel = seg.length_m == length
-        per[int(length)] = (float(100 * seg.t_err[sel].mean()), float(np.rad2deg(seg.r_err[sel].mean()) * 100))
+        per[int(length)] = (
+            float(100 * seg.t_err[sel].mean()),
+            float(np.rad2deg(seg.r_err[sel].mean()) * 100),
+        )
     return Drift(float(100 * seg.t_err.mean()), float(np.rad2deg(seg.r_err.mean()) * 100), len(seg), per)
 
 
@@ -153,14 +169,19 @@ def mean_over_sequences(per_sequence: list[Drift]) -> Drift:
     """Mean of the per-sequence figures (pyboreas' convention: every sequence weighs the same)."""
     if not per_sequence:
         return Drift(float("nan"), float("nan"), 0)
-    return Drift(float(np.mean([d.trans_pct for d in per_sequence])),
-                 float(np.mean([d.rot_deg_per_100m for d in per_sequence])), sum(d.segments for d in per_sequence))
+    return Drift(
+        float(np.mean([d.trans_pct for d in per_sequence])),
+        float(np.mean([d.rot_deg_per_100m for d in per_sequence])),
+        sum(d.segments for d in per_sequence),
+    )
 
 
 def pooled(segments: list[Segments]) -> Drift:
     """Mean over all segments of all sequences (the KITTI devkit's convention)."""
-    cat = [np.concatenate([getattr(s, a) for s in segments]) if segments else np.zeros(0)
-           for a in ("first", "length_m", "t_err", "r_err")]
+    cat = [
+        np.concatenate([getattr(s, a) for s in segments]) if segments else np.zeros(0)
+        for a in ("first", "length_m", "t_err", "r_err")
+    ]
     return summarize(Segments(*cat))
 
 
@@ -171,6 +192,8 @@ def planar_ground_truth(rpy_rad: np.ndarray, xyz_m: np.ndarray) -> np.ndarray:
 
     rpy = np.asarray(rpy_rad, float)
     T = np.tile(np.eye(4), (len(rpy), 1, 1))
-    T[:, :3, :3] = rot_from_rpy(np.round(rpy[:, 0] / np.pi) * np.pi, np.round(rpy[:, 1] / np.pi) * np.pi, rpy[:, 2])
+    T[:, :3, :3] = rot_from_rpy(
+        np.round(rpy[:, 0] / np.pi) * np.pi, np.round(rpy[:, 1] / np.pi) * np.pi, rpy[:, 2]
+    )
     T[:, :2, 3] = np.asarray(xyz_m, float)[:, :2]
     return T

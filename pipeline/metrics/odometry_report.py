@@ -16,8 +16,13 @@ def _fmt(v: float, bold: bool) -> str:
     return f"**{s}**" if bold and math.isfinite(v) else s
 
 
-def table2_markdown(drift: dict[str, dict[str, Drift]], variants: list[str], sequences: list[str],
-                    labels: dict[str, str], mean_key: str = "mean") -> str:
+def table2_markdown(
+    drift: dict[str, dict[str, Drift]],
+    variants: list[str],
+    sequences: list[str],
+    labels: dict[str, str],
+    mean_key: str = "mean",
+) -> str:
     """Variants (rows) x sequences (Trans. % / Rot. deg/100 m column pairs), best of each column in bold.
 
     ``drift[variant][sequence]``; ``drift[variant][mean_key]`` is the last column pair when present.
@@ -40,8 +45,10 @@ def table2_markdown(drift: dict[str, dict[str, Drift]], variants: list[str], seq
                 x = getattr(d, attr) if d is not None else float("nan")
                 cells.append(_fmt(x, math.isfinite(x) and x == best[c, j]))
         lines.append(f"| {labels.get(v, v)} | " + " | ".join(cells) + " |")
-    note = ("\nTranslational drift in %, rotational in deg/100 m, KITTI segments of 100-800 m; "
-            f"'{mean_key}' is the mean of the per-sequence figures. Best of each column in bold.\n")
+    note = (
+        "\nTranslational drift in %, rotational in deg/100 m, KITTI segments of 100-800 m; "
+        f"'{mean_key}' is the mean of the per-sequence figures. Best of each column in bold.\n"
+    )
     return "\n".join(lines) + "\n" + note
 
 
@@ -51,8 +58,13 @@ def _savefig(fig, path: Path) -> Path:
     return path
 
 
-def plot_trajectories(path: str | Path, title: str, xy_gt: np.ndarray, xy_by_variant: dict[str, np.ndarray],
-                      labels: dict[str, str]) -> Path:
+def plot_trajectories(
+    path: str | Path,
+    title: str,
+    xy_gt: np.ndarray,
+    xy_by_variant: dict[str, np.ndarray],
+    labels: dict[str, str],
+) -> Path:
     """Ground truth and every variant's (x, y) [N, 2] in one PNG."""
     import matplotlib
 
@@ -74,8 +86,9 @@ def plot_trajectories(path: str | Path, title: str, xy_gt: np.ndarray, xy_by_var
     return out
 
 
-def plot_mse_vs_improvement(path: str | Path, sequences: list[str], mse: list[float], improvement_pct: list[float]
-                            ) -> Path:
+def plot_mse_vs_improvement(
+    path: str | Path, sequences: list[str], mse: list[float], improvement_pct: list[float]
+) -> Path:
     """The paper's Fig. 10: k-strongest MSE (bars) and drift improvement in % (line) per sequence."""
     import matplotlib
 

@@ -116,15 +116,23 @@ class CfearOdometry:
         info.filter_s += time.perf_counter() - t0
         return pts
 
-    def _surfels(self, pts: FilteredPoints, scan_t_us: int, velocity: np.ndarray, info: StepInfo) -> Surfels | None:
+    def _surfels(
+        self, pts: FilteredPoints, scan_t_us: int, velocity: np.ndarray, info: StepInfo
+    ) -> Surfels | None:
         """Motion-compensated surface points of ``pts``, or None (degraded) if too few."""
         cfg = self.cfg
         t0 = time.perf_counter()
         xy = pts.xy_m
         if cfg.motion_compensation:
             xy = motion_compensate(xy, (pts.t_us - scan_t_us) * 1e-6, velocity)
-        s = compute_surfels(xy, pts.intensity, resolution_m=cfg.resolution_m, z_min=cfg.z_min,
-                            min_points=cfg.min_points, max_condition=cfg.max_condition)
+        s = compute_surfels(
+            xy,
+            pts.intensity,
+            resolution_m=cfg.resolution_m,
+            z_min=cfg.z_min,
+            min_points=cfg.min_points,
+            max_condition=cfg.max_condition,
+        )
         info.surfels = len(s)
         info.surfels_s += time.perf_counter() - t0
         if len(s) < cfg.min_surfels:
@@ -237,7 +245,9 @@ class CfearOdometry:
             return
         last = self.keyframes[-1].pose
         rel = se2.between(last, pose)
-        if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(self.cfg.keyframe_rot_deg):
+        if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(
+            self.cfg.keyframe_rot_deg
+        ):
             self.keyframes.append(make_keyframe(s.transformed(*pose), pose))
             if len(self.keyframes) > self.cfg.keyframes:
                 self.keyframes.pop(0)
@@ -248,8 +258,9 @@ class CfearOdometry:
         self.log.append(info)
 
 
-def run_sequence(scans, cfg: CfearConfig, priors: np.ndarray | None = None, progress: bool = False
-                 ) -> tuple[np.ndarray, np.ndarray, list[StepInfo]]:
+def run_sequence(
+    scans, cfg: CfearConfig, priors: np.ndarray | None = None, progress: bool = False
+) -> tuple[np.ndarray, np.ndarray, list[StepInfo]]:
     """Odometry over an iterable of scans: (t_us [S], T_world_radar [S, 4, 4], per-scan log).
 
     ``priors`` [S]: gyro rotation from the previous scan (NaN or None: no prior for that scan).

@@ -24,8 +24,14 @@ def radar_yaw_rate(imu: ImuTable, T_radar_lidar: np.ndarray, T_applanix_lidar: n
     return (np.asarray(imu.angvel_rps, float) @ R.T)[:, 2]
 
 
-def stationary_prefix(imu: ImuTable, yaw_rate: np.ndarray, *, smooth_s: float = 0.1, accel_tol_mps2: float = 0.3,
-                      rate_tol_rps: float = 0.02) -> int:
+def stationary_prefix(
+    imu: ImuTable,
+    yaw_rate: np.ndarray,
+    *,
+    smooth_s: float = 0.1,
+    accel_tol_mps2: float = 0.3,
+    rate_tol_rps: float = 0.02,
+) -> int:
     """Number of IMU samples at the start during which the vehicle is still.
 
     Still means the smoothed accelerations stay within ``accel_tol_mps2`` of their initial value and
@@ -49,7 +55,9 @@ def stationary_prefix(imu: ImuTable, yaw_rate: np.ndarray, *, smooth_s: float = 
     return int(np.argmax(moved))  # samples before the first smoothed window that moved
 
 
-def estimate_bias(imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1.0, **still_kw: float) -> float:
+def estimate_bias(
+    imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1.0, **still_kw: float
+) -> float:
     """Mean yaw rate over a stationary start of at least ``min_still_s`` seconds, else 0."""
     n = stationary_prefix(imu, yaw_rate, **still_kw)
     t = np.asarray(imu.t_us, np.int64)
@@ -61,8 +69,11 @@ def estimate_bias(imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1
     return bias
 
 
-def integrate_between(t_us: np.ndarray, rate: np.ndarray, query_t_us: np.ndarray, bias: float = 0.0) -> np.ndarray:
-    """[S] rotation (rad) from ``query_t_us[i-1]`` to ``query_t_us[i]`` (entry 0 is 0); NaN outside the IMU span.
+def integrate_between(
+    t_us: np.ndarray, rate: np.ndarray, query_t_us: np.ndarray, bias: float = 0.0
+) -> np.ndarray:
+    """[S] rotation (rad) from ``query_t_us[i-1]`` to ``query_t_us[i]`` (entry 0 is 0); NaN outside
+    the IMU span.
 
     Trapezoidal integration of ``rate - bias`` over the IMU samples, interpolated at the query times.
     """
@@ -79,8 +90,15 @@ def integrate_between(t_us: np.ndarray, rate: np.ndarray, query_t_us: np.ndarray
     return out
 
 
-def gyro_priors(imu: ImuTable, T_radar_lidar: np.ndarray, T_applanix_lidar: np.ndarray, scan_t_us: np.ndarray,
-                *, estimate_bias_from_start: bool = True, min_still_s: float = 1.0) -> np.ndarray:
+def gyro_priors(
+    imu: ImuTable,
+    T_radar_lidar: np.ndarray,
+    T_applanix_lidar: np.ndarray,
+    scan_t_us: np.ndarray,
+    *,
+    estimate_bias_from_start: bool = True,
+    min_still_s: float = 1.0,
+) -> np.ndarray:
     """[S] gyro rotation prior (rad about the radar z axis) from each scan to the next-but-previous one."""
     rate = radar_yaw_rate(imu, T_radar_lidar, T_applanix_lidar)
     bias = estimate_bias(imu, rate, min_still_s=min_still_s) if estimate_bias_from_start else 0.0

@@ -28,8 +28,9 @@ class FilteredPoints:
         return int(self.xy_m.shape[0])
 
 
-def kstrongest_indices(power: np.ndarray, k: int, z_min: float, min_bin: int = 0,
-                       row_mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def kstrongest_indices(
+    power: np.ndarray, k: int, z_min: float, min_bin: int = 0, row_mask: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(azimuth, bin) indices of the ``k`` strongest bins of each row with power > ``z_min``.
 
     ``power`` [A, R]; bins below ``min_bin`` and rows where ``row_mask`` is False are ignored.
@@ -56,8 +57,11 @@ def kstrongest_indices(power: np.ndarray, k: int, z_min: float, min_bin: int = 0
 def _kstrongest_argpartition(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
     a_n, r_n = p.shape
     k_eff = min(k, r_n)
-    top = np.argpartition(p, r_n - k_eff, axis=1)[:, -k_eff:] if k_eff < r_n else np.broadcast_to(
-        np.arange(r_n), (a_n, r_n))
+    top = (
+        np.argpartition(p, r_n - k_eff, axis=1)[:, -k_eff:]
+        if k_eff < r_n
+        else np.broadcast_to(np.arange(r_n), (a_n, r_n))
+    )
     keep = np.take_along_axis(p, top, axis=1) > z_min
     rows = np.broadcast_to(np.arange(a_n)[:, None], top.shape)[keep].astype(np.int64)
     cols = top[keep].astype(np.int64)
@@ -99,8 +103,14 @@ def kstrongest_image(power: np.ndarray, k: int, z_min: float, min_bin: int = 0) 
     return out
 
 
-def kstrongest_points(scan: RadarScan, k: int, z_min: float, min_range_m: float = 0.0,
-                      power: np.ndarray | None = None, row_mask: np.ndarray | None = None) -> FilteredPoints:
+def kstrongest_points(
+    scan: RadarScan,
+    k: int,
+    z_min: float,
+    min_range_m: float = 0.0,
+    power: np.ndarray | None = None,
+    row_mask: np.ndarray | None = None,
+) -> FilteredPoints:
     """k strongest returns of ``scan`` (or of ``power`` [A, R], e.g. a masked copy) as radar-frame points.
 
     ``row_mask`` [A] bool drops whole azimuths (invalid or saturated rows).
@@ -110,5 +120,10 @@ def kstrongest_points(scan: RadarScan, k: int, z_min: float, min_range_m: float 
     r = (cols + 0.5) * scan.resolution_m
     az = scan.azimuth_rad[rows]
     xy = np.stack([r * np.cos(az), r * np.sin(az)], axis=1)
-    return FilteredPoints(xy_m=xy, intensity=pw[rows, cols].astype(np.float64),
-                          t_us=np.asarray(scan.azimuth_t_us, np.int64)[rows], azimuth_index=rows, bin_index=cols)
+    return FilteredPoints(
+        xy_m=xy,
+        intensity=pw[rows, cols].astype(np.float64),
+        t_us=np.asarray(scan.azimuth_t_us, np.int64)[rows],
+        azimuth_index=rows,
+        bin_index=cols,
+    )

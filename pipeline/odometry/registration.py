@@ -79,8 +79,9 @@ def robust_cost(e: np.ndarray, loss: str, scale: float) -> np.ndarray:
     return 0.5 * a * a
 
 
-def _associate(src: Surfels, keyframes: list[Keyframe], pose: np.ndarray, radius: float,
-               cos_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _associate(
+    src: Surfels, keyframes: list[Keyframe], pose: np.ndarray, radius: float, cos_max: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Source indices and target means, normals, covariances of every accepted pair."""
     c, s = np.cos(pose[2]), np.sin(pose[2])
     R = np.array([[c, -s], [s, c]])
@@ -108,8 +109,15 @@ def _associate(src: Surfels, keyframes: list[Keyframe], pose: np.ndarray, radius
 class _Problem:
     """Residuals and normal equations for fixed associations."""
 
-    def __init__(self, p_src: np.ndarray, mu: np.ndarray, nt: np.ndarray, cov: np.ndarray, cfg: RegistrationConfig,
-                 prior_theta: float | None):
+    def __init__(
+        self,
+        p_src: np.ndarray,
+        mu: np.ndarray,
+        nt: np.ndarray,
+        cov: np.ndarray,
+        cfg: RegistrationConfig,
+        prior_theta: float | None,
+    ):
         self.p, self.mu, self.nt, self.cfg, self.prior = p_src, mu, nt, cfg, prior_theta
         if cfg.cost == "p2d":
             reg = cov + cfg.p2d_regularisation_m2 * np.eye(2)
@@ -157,8 +165,13 @@ class _Problem:
         return H, g
 
 
-def register(source: Surfels, keyframes: list[Keyframe], initial_pose: np.ndarray, cfg: RegistrationConfig,
-             prior_theta: float | None = None) -> RegistrationResult:
+def register(
+    source: Surfels,
+    keyframes: list[Keyframe],
+    initial_pose: np.ndarray,
+    cfg: RegistrationConfig,
+    prior_theta: float | None = None,
+) -> RegistrationResult:
     """Pose of the ``source`` surface points (their own frame) in the world of the ``keyframes``.
 
     ``prior_theta`` (world heading, rad) adds a Gaussian prior of ``cfg.prior_sigma_rad`` on theta.
@@ -188,11 +201,17 @@ def register(source: Surfels, keyframes: list[Keyframe], initial_pose: np.ndarra
             c_new = prob.cost(cand)
             if c_new <= cost:
                 pose, cost, lam = cand, c_new, max(lam * 0.3, 1e-7)
-                if np.linalg.norm(delta[:2]) < 0.1 * cfg.tol_trans_m and abs(delta[2]) < 0.1 * cfg.tol_rot_rad:
+                if (
+                    np.linalg.norm(delta[:2]) < 0.1 * cfg.tol_trans_m
+                    and abs(delta[2]) < 0.1 * cfg.tol_rot_rad
+                ):
                     break
             else:
                 lam *= 10.0
-        settled = np.linalg.norm(pose[:2] - start[:2]) < cfg.tol_trans_m and abs(wrap(pose[2] - start[2])) < cfg.tol_rot_rad
+        settled = (
+            np.linalg.norm(pose[:2] - start[:2]) < cfg.tol_trans_m
+            and abs(wrap(pose[2] - start[2])) < cfg.tol_rot_rad
+        )
         if settled and rnd + 1 >= cfg.first_rounds + 1:
             converged = True
             break

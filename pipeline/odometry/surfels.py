@@ -32,12 +32,19 @@ class Surfels:
         """The same surface points expressed in a frame where this one sits at pose (x, y, theta)."""
         c, s = np.cos(theta), np.sin(theta)
         R = np.array([[c, -s], [s, c]])
-        return Surfels(self.mean_m @ R.T + np.array([x, y]), self.normal @ R.T, R @ self.cov_m2 @ R.T,
-                       self.weight, self.count)
+        return Surfels(
+            self.mean_m @ R.T + np.array([x, y]),
+            self.normal @ R.T,
+            R @ self.cov_m2 @ R.T,
+            self.weight,
+            self.count,
+        )
 
     @staticmethod
     def empty() -> Surfels:
-        return Surfels(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros(0), np.zeros(0, np.int64))
+        return Surfels(
+            np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros(0), np.zeros(0, np.int64)
+        )
 
 
 def eig2x2(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -60,8 +67,15 @@ def eig2x2(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lam_small, lam_large, v
 
 
-def compute_surfels(xy_m: np.ndarray, intensity: np.ndarray, *, resolution_m: float, z_min: float,
-                    min_points: int = 6, max_condition: float = 1e5) -> Surfels:
+def compute_surfels(
+    xy_m: np.ndarray,
+    intensity: np.ndarray,
+    *,
+    resolution_m: float,
+    z_min: float,
+    min_points: int = 6,
+    max_condition: float = 1e5,
+) -> Surfels:
     """Oriented surface points of the points ``xy_m`` [N, 2] with raw ``intensity`` [N].
 
     Batched: cell means by ``bincount``, neighbourhoods from one ``cKDTree.sparse_distance_matrix``.
@@ -77,7 +91,9 @@ def compute_surfels(xy_m: np.ndarray, intensity: np.ndarray, *, resolution_m: fl
     _, inv = np.unique(cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1], return_inverse=True)
     n_cells = int(inv.max()) + 1
     cnt = np.bincount(inv, minlength=n_cells).astype(np.float64)
-    samples = np.stack([np.bincount(inv, xy[:, 0], n_cells), np.bincount(inv, xy[:, 1], n_cells)], 1) / cnt[:, None]
+    samples = (
+        np.stack([np.bincount(inv, xy[:, 0], n_cells), np.bincount(inv, xy[:, 1], n_cells)], 1) / cnt[:, None]
+    )
 
     pairs = cKDTree(samples).sparse_distance_matrix(cKDTree(xy), resolution_m, output_type="ndarray")
     ci, pj = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
@@ -95,5 +111,10 @@ def compute_surfels(xy_m: np.ndarray, intensity: np.ndarray, *, resolution_m: fl
     cov = np.stack([np.stack([sxx, sxy], 1), np.stack([sxy, syy], 1)], 1)
     lam_s, lam_l, normal = eig2x2(cov)
     valid = (count >= min_points) & (lam_l > 0) & (lam_l < max_condition * np.maximum(lam_s, 0.0))
-    return Surfels(mean_m=np.stack([mx, my], 1)[valid], normal=normal[valid], cov_m2=cov[valid],
-                   weight=wsum[valid], count=count[valid])
+    return Surfels(
+        mean_m=np.stack([mx, my], 1)[valid],
+        normal=normal[valid],
+        cov_m2=cov[valid],
+        weight=wsum[valid],
+        count=count[valid],
+    )

@@ -25,8 +25,13 @@ class Trajectory:
     poses: np.ndarray  # [T, 3] x, y, theta (theta unwrapped)
 
     @staticmethod
-    def from_profile(t0_us: int, duration_s: float, segments: list[tuple[float, float, float]],
-                     dt_s: float = 0.002, start: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Trajectory:
+    def from_profile(
+        t0_us: int,
+        duration_s: float,
+        segments: list[tuple[float, float, float]],
+        dt_s: float = 0.002,
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> Trajectory:
         """``segments`` = [(duration_s, speed_mps, yaw_rate_rps), ...]; the last one extends to the end."""
         n = int(np.ceil(duration_s / dt_s)) + 2
         t = np.arange(n) * dt_s
@@ -38,8 +43,12 @@ class Trajectory:
             v[sel], w[sel] = sp, yr
             edge += d
         theta = start[2] + np.concatenate([[0.0], np.cumsum(w[:-1] * dt_s)])
-        x = start[0] + np.concatenate([[0.0], np.cumsum(v[:-1] * np.cos(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)])
-        y = start[1] + np.concatenate([[0.0], np.cumsum(v[:-1] * np.sin(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)])
+        x = start[0] + np.concatenate(
+            [[0.0], np.cumsum(v[:-1] * np.cos(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)]
+        )
+        y = start[1] + np.concatenate(
+            [[0.0], np.cumsum(v[:-1] * np.sin(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)]
+        )
         return Trajectory(t0_us, dt_s, np.stack([x, y, theta], 1))
 
     def pose(self, t_us: np.ndarray | int) -> np.ndarray:
@@ -51,8 +60,13 @@ class Trajectory:
         return self.poses[i] * (1 - f) + self.poses[i + 1] * f
 
 
-def random_city(rng: np.random.Generator, traj: Trajectory, n_boxes: int = 60, extent_m: float = 80.0,
-                clearance_m: float = 6.0) -> np.ndarray:
+def random_city(
+    rng: np.random.Generator,
+    traj: Trajectory,
+    n_boxes: int = 60,
+    extent_m: float = 80.0,
+    clearance_m: float = 6.0,
+) -> np.ndarray:
     """Walls [W, 2, 2] of rectangular buildings scattered around the trajectory, clear of its path."""
     path = traj.poses[::25, :2]
     lo, hi = path.min(0) - extent_m, path.max(0) + extent_m
@@ -86,10 +100,21 @@ def ray_cast(origins: np.ndarray, dirs: np.ndarray, walls: np.ndarray) -> np.nda
     return np.where(hit, r, np.inf).min(axis=1)
 
 
-def render_scan(walls: np.ndarray, traj: Trajectory, t_us: int, rng: np.random.Generator, *,
-                azimuths: int = 400, bins: int = 3360, resolution_m: float = 0.0438, sweep_s: float = 0.25,
-                wall_power: float = 180.0, noise_mean: float = 25.0, noise_std: float = 10.0,
-                speckle_prob: float = 2e-4) -> RadarScan:
+def render_scan(
+    walls: np.ndarray,
+    traj: Trajectory,
+    t_us: int,
+    rng: np.random.Generator,
+    *,
+    azimuths: int = 400,
+    bins: int = 3360,
+    resolution_m: float = 0.0438,
+    sweep_s: float = 0.25,
+    wall_power: float = 180.0,
+    noise_mean: float = 25.0,
+    noise_std: float = 10.0,
+    speckle_prob: float = 2e-4,
+) -> RadarScan:
     """One motion-distorted polar scan; ``t_us`` is the time of the middle azimuth."""
     a = np.arange(azimuths)
     az_t = (t_us + np.round((a - azimuths // 2) * sweep_s / azimuths * 1e6)).astype(np.int64)
@@ -105,20 +130,32 @@ def render_scan(walls: np.ndarray, traj: Trajectory, t_us: int, rng: np.random.G
     cols = np.arange(-4, 5)
     rr = np.flatnonzero(ok)
     cc = np.round(centre[rr])[:, None].astype(np.int64) + cols[None]
-    prof = wall_power * np.exp(-0.5 * ((cc - centre[rr][:, None]) / 1.2) ** 2) * rng.uniform(0.7, 1.2, (len(rr), 1))
+    prof = (
+        wall_power
+        * np.exp(-0.5 * ((cc - centre[rr][:, None]) / 1.2) ** 2)
+        * rng.uniform(0.7, 1.2, (len(rr), 1))
+    )
     inside = (cc >= 0) & (cc < bins)
     rows = np.broadcast_to(rr[:, None], cc.shape)
     power[rows[inside], cc[inside]] += prof[inside]
     speck = rng.random((azimuths, bins)) < speckle_prob
     power[speck] += rng.uniform(50, 110, int(speck.sum()))
     power = np.clip(np.round(power), 0, 255).astype(np.uint8)
-    return RadarScan(t_us=int(t_us), azimuth_t_us=az_t, encoder=encoder, valid=np.ones(azimuths, bool),
-                     power=power, resolution_m=resolution_m)
+    return RadarScan(
+        t_us=int(t_us),
+        azimuth_t_us=az_t,
+        encoder=encoder,
+        valid=np.ones(azimuths, bool),
+        power=power,
+        resolution_m=resolution_m,
+    )
 
 
 # Boreas-like calibration: lidar x forward, y left, z up; radar z down; applanix x right, y forward, z up.
 T_RADAR_LIDAR = np.diag([1.0, -1.0, -1.0, 1.0])
-T_APPLANIX_LIDAR = np.array([[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
+T_APPLANIX_LIDAR = np.array(
+    [[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]]
+)
 ENU_ORIGIN = np.array([620000.0, 4840000.0, 80.0])
 
 
@@ -129,31 +166,57 @@ def T_enu_world() -> np.ndarray:
     return T
 
 
-def write_sequence(root, traj: Trajectory, walls: np.ndarray, scan_t_us: np.ndarray, rng: np.random.Generator, *,
-                   bins: int = 1200, gyro_bias_rps: float = 0.003, gyro_noise_rps: float = 0.002,
-                   imu_rate_hz: float = 100.0, **render_kw) -> None:
+def write_sequence(
+    root,
+    traj: Trajectory,
+    walls: np.ndarray,
+    scan_t_us: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    bins: int = 1200,
+    gyro_bias_rps: float = 0.003,
+    gyro_noise_rps: float = 0.002,
+    imu_rate_hz: float = 100.0,
+    **render_kw,
+) -> None:
     """Write a Boreas-layout sequence folder: radar PNGs, radar poses (ground truth), IMU and calibration.
 
     Radar resolution follows the Boreas date rule of ``scan_t_us``.
     """
     from pathlib import Path
 
-    from pipeline.io.boreas import ImuTable, PoseTable, rpy_from_rot, write_calib, write_imu_csv, write_poses_csv
+    from pipeline.io.boreas import (
+        ImuTable,
+        PoseTable,
+        rpy_from_rot,
+        write_calib,
+        write_imu_csv,
+        write_poses_csv,
+    )
     from pipeline.io.radar_png import boreas_resolution_m, write_radar_png
 
     root = Path(root)
     res = boreas_resolution_m(int(scan_t_us[0]))
     for t in scan_t_us:
-        write_radar_png(root / "radar" / f"{int(t)}.png",
-                        render_scan(walls, traj, int(t), rng, bins=bins, resolution_m=res, **render_kw))
+        write_radar_png(
+            root / "radar" / f"{int(t)}.png",
+            render_scan(walls, traj, int(t), rng, bins=bins, resolution_m=res, **render_kw),
+        )
     poses = traj.pose(scan_t_us)
     T_w_r = np.stack([se2.to_matrix(p) for p in poses])
     T_enu_r = T_enu_world() @ T_w_r
     roll, pitch, heading = rpy_from_rot(T_enu_r[:, :3, :3])
     n = len(scan_t_us)
-    write_poses_csv(root / "applanix" / "radar_poses.csv",
-                    PoseTable(np.asarray(scan_t_us, np.int64), T_enu_r[:, :3, 3], np.zeros((n, 3)),
-                              np.stack([roll, pitch, heading], 1), np.zeros((n, 3))))
+    write_poses_csv(
+        root / "applanix" / "radar_poses.csv",
+        PoseTable(
+            np.asarray(scan_t_us, np.int64),
+            T_enu_r[:, :3, 3],
+            np.zeros((n, 3)),
+            np.stack([roll, pitch, heading], 1),
+            np.zeros((n, 3)),
+        ),
+    )
     t_imu = np.arange(int(scan_t_us[0]) - 500_000, int(scan_t_us[-1]) + 500_000, int(1e6 / imu_rate_hz))
     p = traj.pose(t_imu)
     dt = 1.0 / imu_rate_hz
@@ -164,7 +227,9 @@ def write_sequence(root, traj: Trajectory, walls: np.ndarray, scan_t_us: np.ndar
     R_ar = T_APPLANIX_LIDAR[:3, :3] @ T_RADAR_LIDAR[:3, :3].T
     w_app = w_radar @ R_ar.T
     w_app[:, 2] += gyro_bias_rps + rng.normal(0, gyro_noise_rps, len(t_imu))
-    acc = np.stack([speed * yaw_rate, accel_fwd, np.full_like(speed, 9.81)], 1) + rng.normal(0, 0.02, (len(t_imu), 3))
+    acc = np.stack([speed * yaw_rate, accel_fwd, np.full_like(speed, 9.81)], 1) + rng.normal(
+        0, 0.02, (len(t_imu), 3)
+    )
     write_imu_csv(root / "applanix" / "imu.csv", ImuTable(t_imu.astype(np.int64), w_app, acc))
     write_calib(root / "calib" / "T_radar_lidar.txt", T_RADAR_LIDAR)
     write_calib(root / "calib" / "T_applanix_lidar.txt", T_APPLANIX_LIDAR)

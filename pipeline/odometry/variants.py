@@ -10,9 +10,16 @@ from dataclasses import dataclass
 
 MASKS = ("none_removed", "vehicle_removed", "only_building")
 ALL_VARIANTS = ("cfear3", "imu", *MASKS, *(f"{m}_imu" for m in MASKS))
-LABELS = {"cfear3": "CFEAR-3", "imu": "IMU", "none_removed": "None removed", "vehicle_removed": "Vehicle removed",
-          "only_building": "Only building", "none_removed_imu": "None removed + IMU",
-          "vehicle_removed_imu": "Vehicle removed + IMU", "only_building_imu": "Only building + IMU"}
+LABELS = {
+    "cfear3": "CFEAR-3",
+    "imu": "IMU",
+    "none_removed": "None removed",
+    "vehicle_removed": "Vehicle removed",
+    "only_building": "Only building",
+    "none_removed_imu": "None removed + IMU",
+    "vehicle_removed_imu": "Vehicle removed + IMU",
+    "only_building_imu": "Only building + IMU",
+}
 
 
 @dataclass(frozen=True)
