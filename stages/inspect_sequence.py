@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from stages.common import cli_errors
@@ -39,9 +40,9 @@ def main(
     console = Console()
     console.print(t)
     for w in rep.warnings:
-        console.print(f"[yellow]warning:[/] {w}", highlight=False)
+        console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
     for p in rep.problems:
-        console.print(f"[red]problem:[/] {p}", highlight=False)
+        console.print(f"[red]problem:[/] {escape(p)}", highlight=False, soft_wrap=True)
     if not rep.usable:
         console.print(f"[bold red]{rep.name} is not usable[/] ({len(rep.problems)} problem(s))")
         raise typer.Exit(1)

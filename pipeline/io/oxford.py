@@ -54,6 +54,21 @@ def _euler_zyx(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rz @ ry @ rx
 
 
+def read_extrinsics(path: str | Path) -> np.ndarray:
+    """An SDK extrinsics file (``x y z roll pitch yaw``) as a 4x4 transform."""
+    path = Path(path)
+    try:
+        v = np.loadtxt(path, dtype=np.float64).reshape(-1)
+    except ValueError as exc:
+        raise DataFormatError(path, f"not numeric ({exc})") from exc
+    if v.size != 6:
+        raise DataFormatError(path, f"expected 6 values (x y z roll pitch yaw), got {v.size}")
+    T = np.eye(4)
+    T[:3, :3] = _euler_zyx(v[3], v[4], v[5])
+    T[:3, 3] = v[:3]
+    return T
+
+
 def read_radar_odometry_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Chain ``gt/radar_odometry.csv`` into absolute poses.
 
@@ -85,7 +100,9 @@ def read_radar_odometry_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     src_a, dst_a = np.array(src, dtype=np.int64), np.array(dst, dtype=np.int64)
     if np.any(src_a[:-1] != dst_a[1:]):
         i = int(np.argmax(src_a[:-1] != dst_a[1:]))
-        raise DataFormatError(path, f"rows {i + 2} and {i + 3} do not chain (source {src_a[i]} != next destination {dst_a[i + 1]})")
+        raise DataFormatError(
+            path, f"rows {i + 2} and {i + 3} do not chain (source {src_a[i]} != next destination {dst_a[i + 1]})"
+        )
     if np.any(np.diff(np.concatenate([dst_a[:1], src_a])) <= 0):
         raise DataFormatError(path, "timestamps are not strictly increasing")
     T = [np.eye(4)]
@@ -165,8 +182,14 @@ class OxfordSequence:
         return None
 
     def T_radar_lidar(self) -> np.ndarray:
-        """From ``extrinsics/`` when present (not parsed yet); identity in the plane otherwise."""
-        return np.eye(4)
+        """From the SDK's ``extrinsics/radar.txt`` and ``extrinsics/velodyne_left.txt`` (both relative
+        to the stereo camera, ``x y z roll pitch yaw``), looked for in the sequence and its parent."""
+        for base in (self.root, self.root.parent):
+            radar, lidar = base / "extrinsics" / "radar.txt", base / "extrinsics" / "velodyne_left.txt"
+            if radar.exists() and lidar.exists():
+                return np.linalg.inv(read_extrinsics(radar)) @ read_extrinsics(lidar)
+        raise DataFormatError(self.root / "extrinsics", "no extrinsics/radar.txt and velodyne_left.txt "
+                              "(copy the SDK's extrinsics folder into the sequence or its parent)")
 
 
 def is_oxford(root: Path) -> bool:

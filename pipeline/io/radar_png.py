@@ -16,6 +16,7 @@ from PIL import Image
 
 from pipeline.atomic import atomic_path
 from pipeline.errors import DataFormatError
+from pipeline.io.png8 import decode_gray8
 
 ENCODER_SIZE = 5600
 META_COLUMNS = 11
@@ -129,19 +130,30 @@ def read_radar_png(path: str | Path, *, resolution_m: float | None = None) -> Ra
     path = Path(path)
     t_us = time_from_stem(path)
     try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise DataFormatError(path, "file does not exist") from None
+    try:
+        img = decode_gray8(data)
+    except ValueError as exc:
+        raise DataFormatError(path, f"not a readable PNG ({exc})") from exc
+    if img is None:
+        img = _read_with_pillow(path)
+    res = boreas_resolution_m(t_us) if resolution_m is None else resolution_m
+    return decode_radar_image(img, t_us=t_us, resolution_m=res, path=path)
+
+
+def _read_with_pillow(path: Path) -> np.ndarray:
+    try:
         with Image.open(path) as im:
             mode = im.mode
             if mode != "L":
                 raise DataFormatError(path, f"radar PNG must be 8-bit grayscale (mode 'L'), got mode {mode!r}")
-            img = np.asarray(im)
+            return np.asarray(im)
     except DataFormatError:
         raise
-    except FileNotFoundError:
-        raise DataFormatError(path, "file does not exist") from None
     except Exception as exc:  # PIL raises several unrelated types for corrupt files
         raise DataFormatError(path, f"not a readable PNG ({type(exc).__name__}: {exc})") from exc
-    res = boreas_resolution_m(t_us) if resolution_m is None else resolution_m
-    return decode_radar_image(img, t_us=t_us, resolution_m=res, path=path)
 
 
 def write_radar_png(path: str | Path, scan: RadarScan, *, compress_level: int = 1) -> Path:

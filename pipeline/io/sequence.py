@@ -96,8 +96,8 @@ def open_sequence(root: str | Path, dataset: str | None = None) -> Sequence:
 
 
 def _load_builtin() -> None:
-    if not _REGISTRY:
-        from pipeline.io import boreas_sequence, oxford  # noqa: F401  (register on import)
+    """Import the built-in layouts (each registers itself on first import)."""
+    from pipeline.io import boreas_sequence, oxford  # noqa: F401
 
 
 def list_stamped(folder: Path, ext: str) -> tuple[np.ndarray, list[Path]]:
