@@ -1,3 +1,4 @@
+# radseg pipeline. Each stage is one `radseg <stage>` CLI; `dvc repro` runs what changed.
 stages:
   run_odometry:
     # CFEAR-3 on the raw radar: one stage per test sequence x raw variant (cfear3, imu)
