@@ -23,7 +23,7 @@ from pipeline.io.radar_png import RadarScan
 from pipeline.odometry import se2
 from pipeline.odometry.kstrongest import FilteredPoints, kstrongest_points
 from pipeline.odometry.registration import Keyframe, RegistrationConfig, make_keyframe, register
-from pipeline.odometry.surfels import Surfels, compute_surfels
+from pipeline.odometry.surfels import Surfels, compute_surfels, neighbourhoods
 
 log = logging.getLogger(__name__)
 
@@ -117,14 +117,19 @@ class CfearOdometry:
         return pts
 
     def _surfels(
-        self, pts: FilteredPoints, scan_t_us: int, velocity: np.ndarray, info: StepInfo
+        self, pts: FilteredPoints, scan_t_us: int, velocity: np.ndarray, info: StepInfo, nbh: dict | None = None
     ) -> Surfels | None:
-        """Motion-compensated surface points of ``pts``, or None (degraded) if too few."""
+        """Motion-compensated surface points of ``pts``, or None (degraded) if too few.
+
+        ``nbh`` caches the neighbourhoods of the first compensation of these points for later passes.
+        """
         cfg = self.cfg
         t0 = time.perf_counter()
         xy = pts.xy_m
         if cfg.motion_compensation:
             xy = motion_compensate(xy, (pts.t_us - scan_t_us) * 1e-6, velocity)
+        if nbh is not None and "pairs" not in nbh and len(xy) >= cfg.min_points:
+            nbh["pairs"] = neighbourhoods(xy, cfg.resolution_m)
         s = compute_surfels(
             xy,
             pts.intensity,
@@ -132,6 +137,7 @@ class CfearOdometry:
             z_min=cfg.z_min,
             min_points=cfg.min_points,
             max_condition=cfg.max_condition,
+            neighbourhood=None if nbh is None else nbh.get("pairs"),
         )
         info.surfels = len(s)
         info.surfels_s += time.perf_counter() - t0
@@ -194,14 +200,15 @@ class CfearOdometry:
             velocity = rel_pred / dt_s
             guess = pose_pred
             passes = cfg.compensation_passes if cfg.motion_compensation else 1
+            nbh: dict = {}
             for k in range(passes):
-                s = self._surfels(pts, scan.t_us, velocity, info)
+                s = self._surfels(pts, scan.t_us, velocity, info, nbh)
                 if s is None:
                     break
                 if k > 0 and self._first is not None:
                     self._rebuild_first_keyframe(velocity)
                 t0 = time.perf_counter()
-                res = register(s, self.keyframes, guess, cfg.registration, prior_theta)
+                res = register(s, self.keyframes, guess, cfg.registration, prior_theta, coarse=k == 0)
                 info.registration_s += time.perf_counter() - t0
                 info.correspondences, info.converged = res.correspondences, res.converged
                 info.rounds += res.rounds
@@ -245,9 +252,7 @@ class CfearOdometry:
             return
         last = self.keyframes[-1].pose
         rel = se2.between(last, pose)
-        if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(
-            self.cfg.keyframe_rot_deg
-        ):
+        if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(self.cfg.keyframe_rot_deg):
             self.keyframes.append(make_keyframe(s.transformed(*pose), pose))
             if len(self.keyframes) > self.cfg.keyframes:
                 self.keyframes.pop(0)

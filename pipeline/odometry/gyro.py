@@ -55,9 +55,7 @@ def stationary_prefix(
     return int(np.argmax(moved))  # samples before the first smoothed window that moved
 
 
-def estimate_bias(
-    imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1.0, **still_kw: float
-) -> float:
+def estimate_bias(imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1.0, **still_kw: float) -> float:
     """Mean yaw rate over a stationary start of at least ``min_still_s`` seconds, else 0."""
     n = stationary_prefix(imu, yaw_rate, **still_kw)
     t = np.asarray(imu.t_us, np.int64)
@@ -69,9 +67,7 @@ def estimate_bias(
     return bias
 
 
-def integrate_between(
-    t_us: np.ndarray, rate: np.ndarray, query_t_us: np.ndarray, bias: float = 0.0
-) -> np.ndarray:
+def integrate_between(t_us: np.ndarray, rate: np.ndarray, query_t_us: np.ndarray, bias: float = 0.0) -> np.ndarray:
     """[S] rotation (rad) from ``query_t_us[i-1]`` to ``query_t_us[i]`` (entry 0 is 0); NaN outside
     the IMU span.
 

@@ -57,11 +57,7 @@ def kstrongest_indices(
 def _kstrongest_argpartition(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
     a_n, r_n = p.shape
     k_eff = min(k, r_n)
-    top = (
-        np.argpartition(p, r_n - k_eff, axis=1)[:, -k_eff:]
-        if k_eff < r_n
-        else np.broadcast_to(np.arange(r_n), (a_n, r_n))
-    )
+    top = np.argpartition(p, r_n - k_eff, axis=1)[:, -k_eff:] if k_eff < r_n else np.broadcast_to(np.arange(r_n), (a_n, r_n))
     keep = np.take_along_axis(p, top, axis=1) > z_min
     rows = np.broadcast_to(np.arange(a_n)[:, None], top.shape)[keep].astype(np.int64)
     cols = top[keep].astype(np.int64)

@@ -127,42 +127,41 @@ class _Problem:
         elif cfg.cost != "p2l":
             raise ValueError(f"unknown registration cost {cfg.cost!r} (p2l | p2d)")
 
-    def _residuals(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Residual rows [M, d] and Jacobians [M, d, 3]."""
+    def evaluate(self, pose: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """Robust cost at ``pose`` and the IRLS normal equations (H [3, 3], g [3]) there."""
+        cfg = self.cfg
         c, s = np.cos(pose[2]), np.sin(pose[2])
         px, py = self.p[:, 0], self.p[:, 1]
-        q = np.stack([c * px - s * py + pose[0], s * px + c * py + pose[1]], 1)
-        dq = np.stack([-s * px - c * py, c * px - s * py], 1)  # d q / d theta
-        diff = q - self.mu
-        m = len(px)
-        J = np.zeros((m, 2, 3))
-        J[:, 0, 0] = 1.0
-        J[:, 1, 1] = 1.0
-        J[:, :, 2] = dq
-        if self.cfg.cost == "p2l":
-            e = np.sum(self.nt * diff, axis=1)[:, None]
-            Jl = np.einsum("mi,mij->mj", self.nt, J)[:, None, :]
-            return e, Jl
-        e = np.einsum("mij,mj->mi", self.W, diff)
-        return e, np.einsum("mij,mjk->mik", self.W, J)
-
-    def cost(self, pose: np.ndarray) -> float:
-        e, _ = self._residuals(pose)
-        c = float(np.sum(robust_cost(np.linalg.norm(e, axis=1), self.cfg.loss, self.cfg.loss_scale)))
+        dx = c * px - s * py + pose[0] - self.mu[:, 0]
+        dy = s * px + c * py + pose[1] - self.mu[:, 1]
+        ax, ay = -s * px - c * py, c * px - s * py  # d q / d theta
+        if cfg.cost == "p2l":
+            nx, ny = self.nt[:, 0], self.nt[:, 1]
+            e = nx * dx + ny * dy
+            J = np.stack([nx, ny, nx * ax + ny * ay], 1)  # [M, 3]
+            mag = np.abs(e)
+            w = robust_weight(mag, cfg.loss, cfg.loss_scale)
+            Jw = J * w[:, None]
+            H, g = Jw.T @ J, Jw.T @ e
+        else:
+            W = self.W  # [M, 2, 2]
+            e2 = np.stack([W[:, 0, 0] * dx + W[:, 0, 1] * dy, W[:, 1, 0] * dx + W[:, 1, 1] * dy], 1)
+            Jr = np.zeros((len(px), 2, 3))
+            Jr[:, :, 0], Jr[:, :, 1] = W[:, :, 0], W[:, :, 1]
+            Jr[:, :, 2] = W[:, :, 0] * ax[:, None] + W[:, :, 1] * ay[:, None]
+            mag = np.hypot(e2[:, 0], e2[:, 1])
+            w = robust_weight(mag, cfg.loss, cfg.loss_scale)
+            Jf = Jr.reshape(-1, 3)
+            wf = np.repeat(w, 2)
+            H, g = (Jf * wf[:, None]).T @ Jf, (Jf * wf[:, None]).T @ e2.reshape(-1)
+        cost = float(np.sum(robust_cost(mag, cfg.loss, cfg.loss_scale)))
         if self.prior is not None:
-            c += 0.5 * (wrap(pose[2] - self.prior) / self.cfg.prior_sigma_rad) ** 2
-        return c
-
-    def normal_equations(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e, J = self._residuals(pose)
-        w = robust_weight(np.linalg.norm(e, axis=1), self.cfg.loss, self.cfg.loss_scale)
-        H = np.einsum("m,mdi,mdj->ij", w, J, J)
-        g = np.einsum("m,mdi,md->i", w, J, e)
-        if self.prior is not None:
-            inv_var = 1.0 / self.cfg.prior_sigma_rad**2
+            inv_var = 1.0 / cfg.prior_sigma_rad**2
+            r = wrap(pose[2] - self.prior)
+            cost += 0.5 * inv_var * r * r
             H[2, 2] += inv_var
-            g[2] += inv_var * wrap(pose[2] - self.prior)
-        return H, g
+            g[2] += inv_var * r
+        return cost, H, g
 
 
 def register(
@@ -171,48 +170,44 @@ def register(
     initial_pose: np.ndarray,
     cfg: RegistrationConfig,
     prior_theta: float | None = None,
+    coarse: bool = True,
 ) -> RegistrationResult:
     """Pose of the ``source`` surface points (their own frame) in the world of the ``keyframes``.
 
     ``prior_theta`` (world heading, rad) adds a Gaussian prior of ``cfg.prior_sigma_rad`` on theta.
+    ``coarse=False`` skips the wide-radius first rounds (for a guess that is already close).
     """
+    first_rounds = cfg.first_rounds if coarse else 0
     pose = np.asarray(initial_pose, float).copy()
     cos_max = float(np.cos(np.deg2rad(cfg.max_normal_angle_deg)))
     n_corr, cost, converged, rounds = 0, float("nan"), False, 0
     for rnd in range(cfg.max_rounds):
         rounds = rnd + 1
-        radius = cfg.radius_first_m if rnd < cfg.first_rounds else cfg.radius_m
+        radius = cfg.radius_first_m if rnd < first_rounds else cfg.radius_m
         si, mu, nt, cov = _associate(source, keyframes, pose, radius, cos_max)
         n_corr = len(si)
         if n_corr < cfg.min_correspondences:
             return RegistrationResult(pose, n_corr, rounds, False, float("nan"))
         prob = _Problem(source.mean_m[si], mu, nt, cov, cfg, prior_theta)
         start = pose.copy()
-        cost = prob.cost(pose)
+        cost, H, g = prob.evaluate(pose)
         lam = 1e-4
         for _ in range(cfg.iterations_per_round):
-            H, g = prob.normal_equations(pose)
             try:
                 delta = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-9), g)
             except np.linalg.LinAlgError:
                 break
             cand = pose + delta
             cand[2] = wrap(cand[2])
-            c_new = prob.cost(cand)
+            c_new, H_new, g_new = prob.evaluate(cand)
             if c_new <= cost:
-                pose, cost, lam = cand, c_new, max(lam * 0.3, 1e-7)
-                if (
-                    np.linalg.norm(delta[:2]) < 0.1 * cfg.tol_trans_m
-                    and abs(delta[2]) < 0.1 * cfg.tol_rot_rad
-                ):
+                pose, cost, H, g, lam = cand, c_new, H_new, g_new, max(lam * 0.3, 1e-7)
+                if np.linalg.norm(delta[:2]) < 0.1 * cfg.tol_trans_m and abs(delta[2]) < 0.1 * cfg.tol_rot_rad:
                     break
             else:
                 lam *= 10.0
-        settled = (
-            np.linalg.norm(pose[:2] - start[:2]) < cfg.tol_trans_m
-            and abs(wrap(pose[2] - start[2])) < cfg.tol_rot_rad
-        )
-        if settled and rnd + 1 >= cfg.first_rounds + 1:
+        settled = np.linalg.norm(pose[:2] - start[:2]) < cfg.tol_trans_m and abs(wrap(pose[2] - start[2])) < cfg.tol_rot_rad
+        if settled and rnd + 1 >= first_rounds + 1:
             converged = True
             break
     return RegistrationResult(pose, n_corr, rounds, converged, cost)

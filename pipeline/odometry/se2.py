@@ -8,9 +8,7 @@ import numpy as np
 def wrap(theta: np.ndarray | float) -> np.ndarray | float:
     """Angle(s) wrapped to (-pi, pi]."""
     return (
-        np.mod(np.asarray(theta) + np.pi, 2 * np.pi) - np.pi
-        if np.ndim(theta)
-        else float((theta + np.pi) % (2 * np.pi) - np.pi)
+        np.mod(np.asarray(theta) + np.pi, 2 * np.pi) - np.pi if np.ndim(theta) else float((theta + np.pi) % (2 * np.pi) - np.pi)
     )
 
 

@@ -42,9 +42,7 @@ class Surfels:
 
     @staticmethod
     def empty() -> Surfels:
-        return Surfels(
-            np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros(0), np.zeros(0, np.int64)
-        )
+        return Surfels(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros(0), np.zeros(0, np.int64))
 
 
 def eig2x2(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,6 +65,25 @@ def eig2x2(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lam_small, lam_large, v
 
 
+def neighbourhoods(xy_m: np.ndarray, resolution_m: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """(cell index, point index) of every point within ``resolution_m`` of a cell's sample, and the cell count.
+
+    Cells are the occupied squares of side ``resolution_m``; a cell's sample is the mean of its points.
+    """
+    from scipy.spatial import cKDTree
+
+    xy = np.asarray(xy_m, np.float64)
+    cell = np.floor(xy / resolution_m).astype(np.int64)
+    cell -= cell.min(axis=0)
+    _, inv = np.unique(cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1], return_inverse=True)
+    n_cells = int(inv.max()) + 1
+    cnt = np.bincount(inv, minlength=n_cells).astype(np.float64)
+    samples = np.stack([np.bincount(inv, xy[:, 0], n_cells), np.bincount(inv, xy[:, 1], n_cells)], 1)
+    samples /= cnt[:, None]
+    pairs = cKDTree(samples).sparse_distance_matrix(cKDTree(xy), resolution_m, output_type="ndarray")
+    return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64), n_cells
+
+
 def compute_surfels(
     xy_m: np.ndarray,
     intensity: np.ndarray,
@@ -75,28 +92,19 @@ def compute_surfels(
     z_min: float,
     min_points: int = 6,
     max_condition: float = 1e5,
+    neighbourhood: tuple[np.ndarray, np.ndarray, int] | None = None,
 ) -> Surfels:
     """Oriented surface points of the points ``xy_m`` [N, 2] with raw ``intensity`` [N].
 
     Batched: cell means by ``bincount``, neighbourhoods from one ``cKDTree.sparse_distance_matrix``.
+    ``neighbourhood`` (from :func:`neighbourhoods`) reuses the pairs found for slightly different
+    positions of the same points, e.g. before a refined motion compensation.
     """
-    from scipy.spatial import cKDTree
-
     xy = np.asarray(xy_m, np.float64)
     if len(xy) < min_points:
         return Surfels.empty()
     w_pt = np.maximum(np.asarray(intensity, np.float64) - z_min, 1e-6)
-    cell = np.floor(xy / resolution_m).astype(np.int64)
-    cell -= cell.min(axis=0)
-    _, inv = np.unique(cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1], return_inverse=True)
-    n_cells = int(inv.max()) + 1
-    cnt = np.bincount(inv, minlength=n_cells).astype(np.float64)
-    samples = (
-        np.stack([np.bincount(inv, xy[:, 0], n_cells), np.bincount(inv, xy[:, 1], n_cells)], 1) / cnt[:, None]
-    )
-
-    pairs = cKDTree(samples).sparse_distance_matrix(cKDTree(xy), resolution_m, output_type="ndarray")
-    ci, pj = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+    ci, pj, n_cells = neighbourhoods(xy, resolution_m) if neighbourhood is None else neighbourhood
     w = w_pt[pj]
     wsum = np.bincount(ci, w, n_cells)
     count = np.bincount(ci, minlength=n_cells)

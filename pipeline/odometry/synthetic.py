@@ -43,12 +43,8 @@ class Trajectory:
             v[sel], w[sel] = sp, yr
             edge += d
         theta = start[2] + np.concatenate([[0.0], np.cumsum(w[:-1] * dt_s)])
-        x = start[0] + np.concatenate(
-            [[0.0], np.cumsum(v[:-1] * np.cos(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)]
-        )
-        y = start[1] + np.concatenate(
-            [[0.0], np.cumsum(v[:-1] * np.sin(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)]
-        )
+        x = start[0] + np.concatenate([[0.0], np.cumsum(v[:-1] * np.cos(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)])
+        y = start[1] + np.concatenate([[0.0], np.cumsum(v[:-1] * np.sin(theta[:-1] + 0.5 * w[:-1] * dt_s) * dt_s)])
         return Trajectory(t0_us, dt_s, np.stack([x, y, theta], 1))
 
     def pose(self, t_us: np.ndarray | int) -> np.ndarray:
@@ -130,11 +126,7 @@ def render_scan(
     cols = np.arange(-4, 5)
     rr = np.flatnonzero(ok)
     cc = np.round(centre[rr])[:, None].astype(np.int64) + cols[None]
-    prof = (
-        wall_power
-        * np.exp(-0.5 * ((cc - centre[rr][:, None]) / 1.2) ** 2)
-        * rng.uniform(0.7, 1.2, (len(rr), 1))
-    )
+    prof = wall_power * np.exp(-0.5 * ((cc - centre[rr][:, None]) / 1.2) ** 2) * rng.uniform(0.7, 1.2, (len(rr), 1))
     inside = (cc >= 0) & (cc < bins)
     rows = np.broadcast_to(rr[:, None], cc.shape)
     power[rows[inside], cc[inside]] += prof[inside]
@@ -153,9 +145,7 @@ def render_scan(
 
 # Boreas-like calibration: lidar x forward, y left, z up; radar z down; applanix x right, y forward, z up.
 T_RADAR_LIDAR = np.diag([1.0, -1.0, -1.0, 1.0])
-T_APPLANIX_LIDAR = np.array(
-    [[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]]
-)
+T_APPLANIX_LIDAR = np.array([[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
 ENU_ORIGIN = np.array([620000.0, 4840000.0, 80.0])
 
 
@@ -227,9 +217,7 @@ def write_sequence(
     R_ar = T_APPLANIX_LIDAR[:3, :3] @ T_RADAR_LIDAR[:3, :3].T
     w_app = w_radar @ R_ar.T
     w_app[:, 2] += gyro_bias_rps + rng.normal(0, gyro_noise_rps, len(t_imu))
-    acc = np.stack([speed * yaw_rate, accel_fwd, np.full_like(speed, 9.81)], 1) + rng.normal(
-        0, 0.02, (len(t_imu), 3)
-    )
+    acc = np.stack([speed * yaw_rate, accel_fwd, np.full_like(speed, 9.81)], 1) + rng.normal(0, 0.02, (len(t_imu), 3))
     write_imu_csv(root / "applanix" / "imu.csv", ImuTable(t_imu.astype(np.int64), w_app, acc))
     write_calib(root / "calib" / "T_radar_lidar.txt", T_RADAR_LIDAR)
     write_calib(root / "calib" / "T_applanix_lidar.txt", T_APPLANIX_LIDAR)
