@@ -47,6 +47,7 @@ def test_bias_from_a_stationary_start_only():
     rate[n_still:] += 0.2 * np.sin(np.arange(n - n_still) / 50.0)
     acc = np.tile([0.0, 0.0, 9.81], (n, 1)) + rng.normal(0, 0.02, (n, 3))
     acc[n_still:, 1] += 1.5  # the vehicle pulls away
+    acc[0] = [30.0, 5.0, 40.0]  # one glitched first sample
     imu = _imu(rate, acc)
     assert estimate_bias(imu, rate) == pytest.approx(bias, abs=3e-4)
     # no stationary start: bias 0

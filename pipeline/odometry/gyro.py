@@ -37,22 +37,21 @@ def stationary_prefix(
     Still means the smoothed accelerations stay within ``accel_tol_mps2`` of their initial value and
     the smoothed yaw rate within ``rate_tol_rps`` of its initial value (a bias, not a turn).
     """
+    from scipy.ndimage import median_filter
+
     t = np.asarray(imu.t_us, np.int64)
     if len(t) < 3:
         return 0
     dt_s = float(np.median(np.diff(t))) * 1e-6
     w = max(1, int(round(smooth_s / dt_s)))
-    kern = np.ones(w) / w
-
-    def smooth(x: np.ndarray) -> np.ndarray:
-        return np.convolve(x, kern, mode="valid")
-
-    acc = np.stack([smooth(a) for a in np.asarray(imu.accel_mps2, float).T], 1)
-    rate = smooth(np.asarray(yaw_rate, float))
-    moved = (np.linalg.norm(acc - acc[0], axis=1) > accel_tol_mps2) | (np.abs(rate - rate[0]) > rate_tol_rps)
+    # running medians: a single glitched sample does not end (or fake) a stationary start
+    acc = median_filter(np.asarray(imu.accel_mps2, float), size=(w, 1), mode="mirror")
+    rate = median_filter(np.asarray(yaw_rate, float), size=w, mode="mirror")
+    ref_acc, ref_rate = np.median(acc[:w], axis=0), np.median(rate[:w])
+    moved = (np.linalg.norm(acc - ref_acc, axis=1) > accel_tol_mps2) | (np.abs(rate - ref_rate) > rate_tol_rps)
     if not moved.any():
         return len(t)
-    return int(np.argmax(moved))  # samples before the first smoothed window that moved
+    return int(np.argmax(moved))  # samples before the first one that moved
 
 
 def estimate_bias(imu: ImuTable, yaw_rate: np.ndarray, *, min_still_s: float = 1.0, **still_kw: float) -> float:
