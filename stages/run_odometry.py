@@ -56,6 +56,7 @@ def cfear_config(p):  # p: pipeline.config.OdometryParams
         saturated_scan_fraction=p.saturated_scan_fraction,
         gap_factor=p.gap_factor,
         min_surfels=p.min_surfels,
+        gyro_bias_gain=p.gyro_bias_gain,
         registration=reg,
     )
 
@@ -63,9 +64,7 @@ def cfear_config(p):  # p: pipeline.config.OdometryParams
 @cli_errors
 def main(
     sequence: Annotated[str, typer.Option(help="sequence name (a folder under data.raw_dir)")],
-    variant: Annotated[
-        str, typer.Option(help="cfear3 | imu | none_removed | vehicle_removed | only_building | <mask>_imu")
-    ],
+    variant: Annotated[str, typer.Option(help="cfear3 | imu | none_removed | vehicle_removed | only_building | <mask>_imu")],
     params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PARAMS,
 ) -> None:
     """Run CFEAR-3 odometry on one sequence for one variant and write its trajectory."""
@@ -137,17 +136,12 @@ def main(
     from pipeline.atomic import write_text_atomic
 
     fields = [f.name for f in dataclasses.fields(steps[0])] if steps else []
-    rows = [",".join(fields)] + [
-        ",".join(str(getattr(s, f)).replace(",", ";") for f in fields) for s in steps
-    ]
+    rows = [",".join(fields)] + [",".join(str(getattr(s, f)).replace(",", ";") for f in fields) for s in steps]
     write_text_atomic(aux / "log.csv", "\n".join(rows) + "\n")
     if var.semantic:
         write_text_atomic(
             aux / "kstrongest_mse.json",
-            json.dumps(
-                {"kstrongest_mse": float(np.mean(mse)) if mse else float("nan"), "scans": len(mse)}, indent=2
-            )
-            + "\n",
+            json.dumps({"kstrongest_mse": float(np.mean(mse)) if mse else float("nan"), "scans": len(mse)}, indent=2) + "\n",
         )
     save_resolved(aux, data=cfg.data, odometry=p)
     write_boreas_odometry(out_dir / f"{sequence}.txt", t_us, T)

@@ -61,6 +61,18 @@ def test_gyro_prior_equal_to_truth_does_not_hurt(drive):
     assert _errors(traj, t_us, T1)[1] <= _errors(traj, t_us, T0_)[1] + 1e-4
 
 
+def test_running_gyro_bias_estimate_converges(drive):
+    traj, scans = drive
+    gt = traj.pose([s.t_us for s in scans])
+    bias = 0.004  # rad/s, not removed before odometry
+    priors = np.r_[0.0, np.diff(gt[:, 2]) + bias * 0.25]
+    odo = CfearOdometry(CfearConfig(gyro_bias_gain=0.1))
+    for s, p in zip(scans, priors, strict=True):
+        odo.step(s, p)
+    assert odo.gyro_bias_rps == pytest.approx(bias, abs=1.5e-3)
+    assert CfearOdometry(CfearConfig(gyro_bias_gain=0.0)).gyro_bias_rps == 0.0
+
+
 def _blank(scan):
     return dataclasses.replace(scan, power=np.zeros_like(scan.power))
 
