@@ -71,13 +71,14 @@ def plot_trajectories(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    o = xy_gt[0]
     fig, ax = plt.subplots(figsize=(6.5, 6.5))
-    ax.plot(xy_gt[:, 0], xy_gt[:, 1], "k-", lw=2.5, label="ground truth")
+    ax.plot(xy_gt[:, 0] - o[0], xy_gt[:, 1] - o[1], "k-", lw=2.5, label="ground truth")
     for v, xy in xy_by_variant.items():
-        ax.plot(xy[:, 0], xy[:, 1], lw=1.2, label=labels.get(v, v))
-    ax.set_aspect("equal")
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
+        ax.plot(xy[:, 0] - o[0], xy[:, 1] - o[1], lw=1.2, label=labels.get(v, v))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east from start [m]")
+    ax.set_ylabel("north from start [m]")
     ax.set_title(title)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
