@@ -1,0 +1,144 @@
+"""The paper's label refinement (Algorithm 1), vectorised.
+
+Step 1 (AABB): DBSCAN over the vegetation points; each cluster with at least
+``min_cluster_points`` points gets its axis-aligned box (shrunk by ``aabb_margin_m`` on every
+side) and the points inside it, of the classes in ``aabb_relabel``, become vegetation.
+
+Step 2 (structure): for every point p that is vegetation after step 1, its neighbourhood P is
+all points (any label, p included) within ``radius_m``. If |P| > ``min_neighbours``, the
+singular values s1 >= s2 >= s3 of the centred P decide: linear if s2/s1 < ``linear_ratio``,
+planar if s3/s2 < ``planar_ratio``; if either holds, the vegetation points of P become building.
+The loop of Algorithm 1 runs over the vegetation set fixed after step 1 and the structure test
+depends only on positions, so evaluating every p at once gives the same result as the loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.lidar.taxonomy import BUILDING, NOISE, VEGETATION
+
+
+@dataclass
+class RefineConfig:
+    eps_m: float = 0.7  # DBSCAN neighbourhood radius
+    min_samples: int = 5  # DBSCAN core-point count
+    min_cluster_points: int = 30  # clusters smaller than this get no box
+    aabb_margin_m: float = 0.0  # shrink each box by this much on every side
+    aabb_relabel: tuple[int, ...] = field(default=(NOISE, BUILDING))  # classes a box may turn into vegetation
+    radius_m: float = 0.5  # neighbourhood radius r of the structure test
+    min_neighbours: int = 10  # n: the test runs when |P| > n
+    linear_ratio: float = 0.1  # linear if s2/s1 below this
+    planar_ratio: float = 0.1  # planar if s3/s2 below this
+    aabb: bool = True  # run step 1
+    structure: bool = True  # run step 2
+
+
+@dataclass
+class RefineStats:
+    boxes: int = 0
+    to_vegetation: int = 0
+    tested: int = 0
+    structured: int = 0
+    to_building: int = 0
+
+
+def aabb_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats) -> np.ndarray:
+    """Step 1 on [N, 3] points and [N] uint8 labels; returns new labels."""
+    from sklearn.cluster import DBSCAN
+
+    out = labels.copy()
+    veg = np.flatnonzero(labels == VEGETATION)
+    if veg.size < max(cfg.min_cluster_points, cfg.min_samples):
+        return out
+    cluster = DBSCAN(eps=cfg.eps_m, min_samples=cfg.min_samples).fit_predict(xyz[veg])
+    # per-cluster box corners by sorting once (no loop over points); label -1 is DBSCAN noise
+    order = np.argsort(cluster, kind="stable")
+    sorted_c = cluster[order]
+    ids, starts, sizes = np.unique(sorted_c, return_index=True, return_counts=True)
+    big = (ids >= 0) & (sizes >= cfg.min_cluster_points)
+    cand = np.flatnonzero(np.isin(labels, cfg.aabb_relabel))
+    if not big.any() or cand.size == 0:
+        return out
+    pts = xyz[veg][order]
+    lo = np.stack([np.minimum.reduceat(pts[:, k], starts) for k in range(3)], 1)[big] + cfg.aabb_margin_m
+    hi = np.stack([np.maximum.reduceat(pts[:, k], starts) for k in range(3)], 1)[big] - cfg.aabb_margin_m
+    valid = np.all(hi >= lo, axis=1)
+    lo, hi = lo[valid], hi[valid]
+    stats.boxes += int(valid.sum())
+    cxyz = xyz[cand]
+    inside = np.zeros(cand.size, dtype=bool)
+    for b in range(lo.shape[0]):  # one vectorised test per box
+        inside |= np.all((cxyz >= lo[b]) & (cxyz <= hi[b]), axis=1)
+    out[cand[inside]] = VEGETATION
+    stats.to_vegetation += int(inside.sum())
+    return out
+
+
+def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats,
+                   tree=None) -> np.ndarray:
+    """Step 2 on [N, 3] points and [N] uint8 labels; returns new labels."""
+    from scipy.spatial import cKDTree
+
+    out = labels.copy()
+    veg = np.flatnonzero(labels == VEGETATION)
+    if veg.size == 0:
+        return out
+    tree = tree if tree is not None else cKDTree(xyz)
+    pairs = cKDTree(xyz[veg]).sparse_distance_matrix(tree, cfg.radius_m, output_type="ndarray")
+    i, j = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+    count = np.bincount(i, minlength=veg.size)
+    tested = count > cfg.min_neighbours
+    stats.tested += int(tested.sum())
+    keep = tested[i]
+    i, j = i[keep], j[keep]
+    if i.size == 0:
+        return out
+    d = xyz[j] - xyz[veg[i]]  # offsets from the query point, for precision
+    n = count.astype(np.float64)
+    mean = np.stack([np.bincount(i, d[:, k], minlength=veg.size) for k in range(3)], 1) / np.maximum(n, 1)[:, None]
+    second = np.empty((veg.size, 3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            second[:, a, b] = second[:, b, a] = np.bincount(i, d[:, a] * d[:, b], minlength=veg.size)
+    sel = np.flatnonzero(tested)
+    cov = second[sel] / n[sel, None, None] - mean[sel, :, None] * mean[sel, None, :]
+    lam = np.clip(np.linalg.eigvalsh(cov), 0.0, None)  # ascending: lam3 <= lam2 <= lam1
+    s3, s2, s1 = np.sqrt(lam[:, 0]), np.sqrt(lam[:, 1]), np.sqrt(lam[:, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        linear = s2 < cfg.linear_ratio * s1
+        planar = s3 < cfg.planar_ratio * s2
+    structured = np.zeros(veg.size, dtype=bool)
+    structured[sel] = (linear | planar) & (s1 > 0)
+    stats.structured += int(structured.sum())
+    hit = j[structured[i]]
+    hit = np.unique(hit[labels[hit] == VEGETATION])
+    out[hit] = BUILDING
+    stats.to_building += int(hit.size)
+    return out
+
+
+def refine(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig | None = None,
+           mask: np.ndarray | None = None) -> tuple[np.ndarray, RefineStats]:
+    """Algorithm 1 on points [N, 3] (any metric frame) with 4-class labels [N] uint8.
+
+    Only points where ``mask`` is True take part (are clustered, boxed, neighbours, relabelled);
+    the others keep their labels. Returns (refined labels [N] uint8, counts of what changed).
+    """
+    cfg = cfg or RefineConfig()
+    stats = RefineStats()
+    labels = np.asarray(labels, dtype=np.uint8)
+    out = labels.copy()
+    idx = np.arange(len(labels)) if mask is None else np.flatnonzero(mask)
+    if idx.size == 0:
+        return out, stats
+    p = np.asarray(xyz[idx, :3], dtype=np.float64)
+    lab = labels[idx]
+    if cfg.aabb:
+        lab = aabb_step(p, lab, cfg, stats)
+    if cfg.structure:
+        lab = structure_step(p, lab, cfg, stats)
+    out[idx] = lab
+    return out, stats

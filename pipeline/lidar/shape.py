@@ -1,0 +1,87 @@
+"""Vectorised neighbourhood shape features and voxel helpers shared by the geometric segmenter."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def voxelize(xyz: np.ndarray, size_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Voxel keys of points [N, 3]: (unique keys [V, 3] int64, inverse [N] voxel index of each point)."""
+    keys = np.floor(xyz / size_m).astype(np.int64)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    return uniq, inverse.reshape(-1)
+
+
+def voxel_means(xyz: np.ndarray, inverse: np.ndarray, num_voxels: int) -> np.ndarray:
+    """[V, 3] centroid of each voxel."""
+    count = np.bincount(inverse, minlength=num_voxels).astype(np.float64)
+    return np.stack([np.bincount(inverse, xyz[:, k], minlength=num_voxels) for k in range(3)], 1) / count[:, None]
+
+
+def connected_voxels(keys: np.ndarray) -> np.ndarray:
+    """Connected components of occupied voxels [V, 3] under 26-adjacency: [V] component id."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    v = keys.shape[0]
+    if v == 0:
+        return np.zeros(0, dtype=np.int64)
+    lo = keys.min(0) - 1
+    span = keys.max(0) - lo + 2
+    code = ((keys[:, 0] - lo[0]) * span[1] + (keys[:, 1] - lo[1])) * span[2] + (keys[:, 2] - lo[2])
+    order = np.argsort(code)
+    sorted_code = code[order]
+    rows, cols = [np.arange(v)], [np.arange(v)]
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                if (dx, dy, dz) <= (0, 0, 0):
+                    continue  # the 13 "forward" offsets give every pair once
+                nb = code + (dx * span[1] + dy) * span[2] + dz
+                pos = np.clip(np.searchsorted(sorted_code, nb), 0, v - 1)
+                hit = sorted_code[pos] == nb
+                rows.append(np.flatnonzero(hit))
+                cols.append(order[pos[hit]])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(v, v)).tocsr()
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def neighbourhood_pairs(xyz: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """All (i, j) with |xyz[i] - xyz[j]| <= radius_m, i == j included, as two int64 arrays."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(xyz)
+    pairs = tree.sparse_distance_matrix(tree, radius_m, output_type="ndarray")
+    return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+
+
+def shape_features(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, weight: np.ndarray | None = None) -> dict:
+    """Eigen features of each point's neighbourhood given by pairs (i, j).
+
+    Returns dict of [M] arrays: ``count``, ``s1 >= s2 >= s3`` (singular-value scale, sqrt of the
+    covariance eigenvalues), ``linearity`` (s1-s2)/s1, ``planarity`` (s2-s3)/s1, ``scatter`` s3/s1,
+    ``normal_z`` |z| of the smallest-eigenvalue direction.
+    """
+    m = xyz.shape[0]
+    w = np.ones(i.size) if weight is None else weight[j]
+    d = xyz[j] - xyz[i]
+    n = np.bincount(i, w, minlength=m)
+    mean = np.stack([np.bincount(i, w * d[:, k], minlength=m) for k in range(3)], 1) / np.maximum(n, 1e-12)[:, None]
+    cov = np.empty((m, 3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            cov[:, a, b] = cov[:, b, a] = np.bincount(i, w * d[:, a] * d[:, b], minlength=m) / np.maximum(n, 1e-12)
+    cov -= mean[:, :, None] * mean[:, None, :]
+    lam, vec = np.linalg.eigh(cov)
+    s = np.sqrt(np.clip(lam, 0.0, None))
+    s3, s2, s1 = s[:, 0], s[:, 1], s[:, 2]
+    safe = np.where(s1 > 0, s1, 1.0)
+    return {
+        "count": np.bincount(i, minlength=m),
+        "s1": s1, "s2": s2, "s3": s3,
+        "linearity": np.where(s1 > 0, (s1 - s2) / safe, 0.0),
+        "planarity": np.where(s1 > 0, (s2 - s3) / safe, 0.0),
+        "scatter": np.where(s1 > 0, s3 / safe, 0.0),
+        "normal_z": np.abs(vec[:, 2, 0]),
+    }
