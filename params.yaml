@@ -8,3 +8,108 @@ data:
   sequences: []              # every sequence the pipeline runs on
   train: []                  # training split (subset of sequences)
   test: []                   # test split (subset of sequences)
+
+segment_ground:
+  patchwork:                 # Patchwork++ (pypatchworkpp.Parameters), lidar frame, metres
+    sensor_height: 1.723     # lidar height above the ground
+    max_range: 80.0          # farther points are not ground candidates
+    min_range: 2.7           # nearer points are not ground candidates
+    th_dist: 0.125           # point-to-plane distance threshold of a ground patch
+    uprightness_thr: 0.707   # min |normal z| of a ground patch
+    num_iter: 3              # plane-fit iterations per patch
+    enable_RNR: false        # reflected-noise removal; needs KITTI-like 0..1 intensities
+    enable_RVPF: true        # region-wise vertical plane fitting
+    enable_TGR: true         # temporal ground revert
+  fov:                       # the radar's field of view, seen from the radar origin
+    half_vfov_deg: 2.0       # vertical FOV, degrees either side of the radar's horizontal plane
+    max_range_m: 200.0       # radar range: points farther away (horizontally) are outside
+
+label_lidar:
+  segmenter: simulated       # geometric | labels | torchscript | simulated (synthetic world only)
+  geometric:                 # shape features, no weights
+    voxel_m: 0.25            # feature voxel size
+    feature_radius_m: 0.75   # neighbourhood radius of the shape features
+    cluster_voxel_m: 0.5     # voxel size of the connected-component clustering
+    min_cluster_points: 15   # smaller clusters are noise (other-object)
+    vehicle_length_m: [2.5, 13.0]  # vehicle footprint long side range
+    vehicle_width_m: [1.3, 3.2]    # vehicle footprint short side range
+    vehicle_height_m: [1.0, 4.2]   # vehicle top above ground range
+    planar_thr: 0.5          # planarity (s2-s3)/s1 above this is a surface
+    scatter_thr: 0.25        # scatter s3/s1 above this is vegetation
+    building_min_height_m: 2.5  # vertical surfaces under a column taller than this are buildings, else fences
+    pole_max_width_m: 0.8    # tall clusters with a narrower footprint are poles
+  labels:                    # per-scan label files from a model run elsewhere
+    folder: data/raw/{sequence}/predictions  # {sequence} becomes the sequence folder name
+    format: semantickitti    # semantickitti (<t_us>.label, uint32) | nuscenes (<t_us>.bin, uint8)
+    nuscenes_index: general32  # ids in nuscenes files: general32 (official lidarseg) | challenge16
+  torchscript:               # scripted model: points [N, 4] x, y, z, intensity in; logits [N, C] out
+    model: data/models/lidar_seg.pt  # torch.jit file
+    classes: []              # taxonomy name per logit channel (empty: the model's `classes` attribute)
+    taxonomy: semantickitti  # semantickitti | nuscenes
+    chunk_points: 200000     # points per forward pass
+  simulated:                 # ground truth + model-like errors (stands in for a pretrained network)
+    groundtruth_dir: groundtruth/lidar  # per-scan .label files, relative to the sequence folder
+    building_patch_fraction: 0.2  # share of building points turned vegetation, in patches
+    patch_radius_m: 2.5      # radius of one building->vegetation patch
+    veg_scatter_fraction: 0.1  # share of vegetation points labelled building
+    seed: 0                  # random seed (combined with each scan's time)
+  class_map:                 # source class -> noise | vehicle | vegetation | building (SPEC section 1)
+    semantickitti:           # SemanticKITTI training classes (raw ids collapse via the learning map)
+      unlabeled: noise
+      car: vehicle
+      bicycle: vehicle
+      motorcycle: vehicle
+      truck: vehicle
+      other-vehicle: vehicle
+      person: noise
+      bicyclist: noise
+      motorcyclist: noise
+      road: noise
+      parking: noise
+      sidewalk: noise
+      other-ground: noise
+      building: building
+      fence: building
+      vegetation: vegetation
+      trunk: vegetation
+      terrain: noise
+      pole: noise
+      traffic-sign: noise
+    nuscenes:                # nuScenes-lidarseg challenge classes
+      ignore: noise
+      barrier: building
+      bicycle: vehicle
+      bus: vehicle
+      car: vehicle
+      construction_vehicle: vehicle
+      motorcycle: vehicle
+      pedestrian: noise
+      traffic_cone: noise
+      trailer: vehicle
+      truck: vehicle
+      driveable_surface: noise
+      other_flat: noise
+      sidewalk: noise
+      terrain: noise
+      manmade: building
+      vegetation: vegetation
+
+refine_labels:               # Algorithm 1
+  eps_m: 0.7                 # DBSCAN eps over vegetation points
+  min_samples: 5             # DBSCAN min_samples
+  min_cluster_points: 30     # vegetation clusters with fewer points get no box
+  aabb_margin_m: 0.0         # shrink each box by this much on every side
+  aabb_relabel: [noise, building]  # classes a vegetation box turns into vegetation (vehicles are kept)
+  radius_m: 0.5              # r: neighbourhood radius of the line/plane test
+  min_neighbours: 10         # n: the test runs when a neighbourhood has more points than this
+  linear_ratio: 0.1          # linear if s2/s1 is below this
+  planar_ratio: 0.1          # planar if s3/s2 is below this
+  scope: fov                 # points that take part: fov (non-ground inside the radar FOV) | nonground
+
+evaluate_labels:
+  groundtruth_dir: groundtruth/lidar  # per-scan truth relative to the sequence (sequences without it are skipped)
+  metrics: data/metrics/labels.json   # flat IoU metrics, raw vs refined, per sequence and overall
+  reports_dir: data/reports/labels    # one before/after BEV PNG per sequence
+  bev_half_width_m: 50.0     # the picture covers +-this around the lidar
+  bev_px_per_m: 8.0          # picture resolution
+  compare_segmenters: [geometric]  # also score these segmenters (raw and refined) on the same points

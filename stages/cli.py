@@ -24,6 +24,10 @@ def _root() -> None:
 # (subcommand, module under stages/) in pipeline order. A new stage is one line here.
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
+    ("segment_ground", "segment_ground"),
+    ("label_lidar", "label_lidar"),
+    ("refine_labels", "refine_labels"),
+    ("evaluate_labels", "evaluate_labels"),
 ]
 
 for _name, _module in STAGES:

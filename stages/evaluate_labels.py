@@ -1,0 +1,115 @@
+"""radseg evaluate-labels: IoU of raw and refined lidar labels vs ground truth, plus BEV pictures.
+
+For every sequence of ``data.sequences`` that has ``<groundtruth_dir>/<t_us>.label`` files, counts
+points inside the radar FOV (``keep`` of labels.zarr: finite, non-ground, in radar FOV), per
+sequence and pooled over all. Also scores each segmenter in ``compare_segmenters`` (raw and
+refined with the same thresholds) on the same points. Writes a flat metrics JSON and one
+before/after BEV PNG per sequence (its middle scan; errors in magenta where truth exists).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+
+log = logging.getLogger("radseg.evaluate_labels")
+
+
+@cli_errors
+def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS) -> None:
+    """Score raw vs refined lidar labels against ground truth and draw BEV pictures."""
+    import numpy as np
+    from PIL import Image
+    from tqdm import tqdm
+
+    from pipeline.atomic import atomic_path, write_text_atomic
+    from pipeline.io.semantickitti import read_label
+    from pipeline.io.sequence import open_sequence
+    from pipeline.lidar.bev import bev_panel, side_by_side
+    from pipeline.lidar.metrics import confusion, iou_report
+    from pipeline.lidar.refine import refine
+    from pipeline.lidar.segmenters import ScanInput, get_segmenter
+    from pipeline.lidar.taxonomy import class_lut, to_classes
+    from pipeline.store import Ragged, open_store
+    from stages.label_lidar import open_ground
+    from stages.refine_labels import refine_config
+
+    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    p = load_params(params)
+    cfg = p.evaluate_labels
+    work = Path(p.data.work_dir)
+    gt_lut = class_lut("semantickitti", p.label_lidar.class_map.semantickitti)
+    rcfg = refine_config(p.refine_labels)
+    others = {}
+    for name in cfg.compare_segmenters:
+        seg = get_segmenter(name, getattr(p.label_lidar, name, None))
+        others[name] = (seg, class_lut(seg.taxonomy, getattr(p.label_lidar.class_map, seg.taxonomy)))
+    kinds = ["raw", "refined"] + [f"{n}_{s}" for n in others for s in ("raw", "refined")]
+    pooled = {k: np.zeros((4, 4), dtype=np.int64) for k in kinds}
+    metrics: dict[str, float] = {}
+    reports = Path(cfg.reports_dir)
+    with atomic_path(reports, is_dir=True) as tmp_reports:
+        tmp_reports.mkdir(parents=True, exist_ok=True)
+        for sequence in p.data.sequences:
+            seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+            t_us, finite, ground, fov = open_ground(work, sequence, seq.lidar_times_us)
+            raw = Ragged(open_store(work / sequence / "labels_raw.zarr"), "label")
+            ref_store = open_store(work / sequence / "labels.zarr")
+            refined, keep = Ragged(ref_store, "label"), Ragged(ref_store, "keep")
+            gt_dir = seq.root / cfg.groundtruth_dir
+            has_gt = gt_dir.is_dir()
+            cms = {k: np.zeros((4, 4), dtype=np.int64) for k in kinds}
+            mid = len(t_us) // 2
+            for i in tqdm(range(len(t_us)) if has_gt else [mid], desc=f"evaluate_labels {sequence}", unit="scan"):
+                k = keep[i]
+                gt = None
+                if has_gt:
+                    pts = seq.lidar(i)
+                    gt = to_classes(read_label(gt_dir / f"{t_us[i]}.label", len(k))[0], gt_lut)
+                    cms["raw"] += confusion(raw[i][k], gt[k])
+                    cms["refined"] += confusion(refined[i][k], gt[k])
+                    for name, (seg, lut) in others.items():
+                        scan = ScanInput(pts, finite[i], ground[i], int(t_us[i]), seq.root)
+                        lab = to_classes(seg(scan), lut)
+                        lab[~finite[i]] = 0
+                        scope = k if p.refine_labels.scope == "fov" else finite[i] & ~ground[i]
+                        lab_ref, _ = refine(pts[:, :3], lab, rcfg, mask=scope)
+                        cms[f"{name}_raw"] += confusion(lab[k], gt[k])
+                        cms[f"{name}_refined"] += confusion(lab_ref[k], gt[k])
+                if i == mid:
+                    xy = seq.lidar(i)[:, :2]
+                    panels = [bev_panel(xy, lab, k, gt, cfg.bev_half_width_m, cfg.bev_px_per_m)
+                              for lab in (raw[i], refined[i])]
+                    img = side_by_side(panels, [f"{sequence} {t_us[i]} raw", "refined (magenta: wrong)"
+                                                if gt is not None else "refined"])
+                    Image.fromarray(img).save(tmp_reports / f"{sequence}.png")
+            if has_gt:
+                for kind, cm in cms.items():
+                    pooled[kind] += cm
+                    metrics.update({f"{sequence}_{key}": v for key, v in iou_report(cm, kind).items()})
+        if any(cm.sum() for cm in pooled.values()):
+            for kind, cm in pooled.items():
+                metrics.update({f"overall_{key}": v for key, v in iou_report(cm, kind).items()})
+            for c in ("vehicle", "vegetation", "building"):
+                metrics[f"overall_refine_gain_iou_{c}"] = (metrics[f"overall_refined_iou_{c}"]
+                                                           - metrics[f"overall_raw_iou_{c}"])
+            metrics["overall_points_evaluated"] = int(pooled["raw"].sum())
+        else:
+            log.warning("no sequence has ground truth under %s; metrics file is empty", cfg.groundtruth_dir)
+    clean = {k: (None if isinstance(v, float) and np.isnan(v) else v) for k, v in sorted(metrics.items())}
+    write_text_atomic(cfg.metrics, json.dumps(clean, indent=2) + "\n")
+    save_resolved(reports, evaluate_labels=cfg, refine_labels=p.refine_labels, label_lidar=p.label_lidar)
+    for c in ("vehicle", "vegetation", "building"):
+        if f"overall_raw_iou_{c}" in metrics:
+            log.info("IoU %s: raw %.3f -> refined %.3f", c, metrics[f"overall_raw_iou_{c}"],
+                     metrics[f"overall_refined_iou_{c}"])
+
+
+if __name__ == "__main__":
+    typer.run(main)

@@ -1,0 +1,67 @@
+"""radseg segment-ground: Patchwork++ ground flags and the radar-FOV filter for every lidar scan of a sequence.
+
+Writes ``<work_dir>/<sequence>/ground.zarr``: ``t_us`` [L] int64 and ragged per-scan bool arrays
+``finite``, ``ground``, ``in_radar_fov`` aligned with the raw ``.bin`` point order.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+
+log = logging.getLogger("radseg.segment_ground")
+
+
+@cli_errors
+def main(
+    sequence: Annotated[str, typer.Option(help="sequence folder name under data.raw_dir")],
+    params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS,
+) -> None:
+    """Flag ground points (Patchwork++) and points outside the radar's field of view."""
+    import numpy as np
+    from tqdm import tqdm
+
+    from pipeline.errors import DataFormatError
+    from pipeline.io.sequence import open_sequence
+    from pipeline.lidar.fov import in_radar_fov
+    from pipeline.lidar.ground import GroundConfig, GroundSegmenter, finite_mask
+    from pipeline.store import atomic_store, write_dense, write_ragged
+
+    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    p = load_params(params)
+    cfg = p.segment_ground
+    seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+    if len(seq.lidar_times_us) == 0:
+        raise DataFormatError(seq.root, "sequence has no lidar scans to segment")
+    T_radar_lidar = seq.T_radar_lidar()
+    ground_seg = GroundSegmenter(GroundConfig(**cfg.patchwork.model_dump()))
+    finite, ground, fov = [], [], []
+    dropped = 0
+    for i in tqdm(range(len(seq.lidar_times_us)), desc=f"segment_ground {sequence}", unit="scan"):
+        pts = seq.lidar(i)
+        fin = finite_mask(pts)
+        dropped += int((~fin).sum())
+        finite.append(fin)
+        ground.append(ground_seg(pts, fin))
+        fov.append(in_radar_fov(pts, T_radar_lidar, cfg.fov.half_vfov_deg, cfg.fov.max_range_m) & fin)
+    total = sum(len(f) for f in finite)
+    log.info("%s: %d scans, %d points, %d non-finite points dropped, %.1f %% ground, %.1f %% in radar FOV",
+             sequence, len(finite), total, dropped, 100 * sum(g.sum() for g in ground) / max(total, 1),
+             100 * sum(f.sum() for f in fov) / max(total, 1))
+    out = Path(p.data.work_dir) / sequence / "ground.zarr"
+    with atomic_store(out) as g:
+        write_dense(g, "t_us", np.asarray(seq.lidar_times_us, dtype=np.int64))
+        write_ragged(g, "finite", finite)
+        write_ragged(g, "ground", ground)
+        write_ragged(g, "in_radar_fov", fov)
+        g.attrs["non_finite_points_dropped"] = dropped
+    save_resolved(out, data=p.data, segment_ground=cfg)
+
+
+if __name__ == "__main__":
+    typer.run(main)
