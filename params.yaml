@@ -32,7 +32,7 @@ label_lidar:
     cluster_voxel_m: 0.5     # voxel size of the connected-component clustering
     min_cluster_points: 15   # smaller clusters are noise (other-object)
     vehicle_length_m: [2.5, 13.0]  # vehicle footprint long side range
-    vehicle_width_m: [1.3, 3.2]    # vehicle footprint short side range
+    vehicle_width_m: [0.0, 3.2]    # footprint short side range (0: a car seen from one side is a line)
     vehicle_height_m: [1.0, 4.2]   # vehicle top above ground range
     planar_thr: 0.5          # planarity (s2-s3)/s1 above this is a surface
     scatter_thr: 0.25        # scatter s3/s1 above this is vegetation

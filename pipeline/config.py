@@ -100,7 +100,7 @@ class GeometricParams(Section):
     cluster_voxel_m: float = Field(0.5, gt=0, description="voxel size of the connected-component clustering")
     min_cluster_points: int = Field(15, ge=1, description="smaller clusters are noise")
     vehicle_length_m: tuple[float, float] = Field((2.5, 13.0), description="vehicle footprint long side range")
-    vehicle_width_m: tuple[float, float] = Field((1.3, 3.2), description="vehicle footprint short side range")
+    vehicle_width_m: tuple[float, float] = Field((0.0, 3.2), description="vehicle footprint short side range")
     vehicle_height_m: tuple[float, float] = Field((1.0, 4.2), description="vehicle top above ground range")
     planar_thr: float = Field(0.5, gt=0, lt=1, description="planarity (s2-s3)/s1 above this is a surface")
     scatter_thr: float = Field(0.25, gt=0, lt=1, description="scatter s3/s1 above this is vegetation")
