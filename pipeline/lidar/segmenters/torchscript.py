@@ -6,6 +6,7 @@ or the scripted module's ``classes`` attribute). Runs on CPU in chunks of ``chun
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,9 @@ class TorchscriptSegmenter:
         if not path.is_file():
             raise DataFormatError(path, "TorchScript model file does not exist")
         try:
-            self.model = torch.jit.load(str(path), map_location="cpu").eval()
+            with warnings.catch_warnings():  # torch marks jit as deprecated; the file format is still ours
+                warnings.simplefilter("ignore", DeprecationWarning)
+                self.model = torch.jit.load(str(path), map_location="cpu").eval()
         except RuntimeError as exc:
             raise DataFormatError(path, f"not a TorchScript model ({exc})") from exc
         if not classes:

@@ -1,0 +1,107 @@
+"""End to end: the four label stages' CLIs on a tiny Boreas folder with bad scans mixed in."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import yaml
+from typer.testing import CliRunner
+
+from pipeline.config import Params
+from pipeline.lidar.testscene import Scene, cast
+from pipeline.store import Ragged, open_store
+from stages.cli import app
+from tests.lidar_helpers import write_tiny_sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args):
+    res = CliRunner().invoke(app, list(args))
+    return res.exit_code, res.output
+
+
+def setup_world(tmp_path, monkeypatch, segmenter="simulated"):
+    monkeypatch.chdir(tmp_path)
+    rng = np.random.default_rng(9)
+    nan_scan = rng.uniform(-20, 20, (400, 6)).astype(np.float32)
+    nan_scan[::10, 0] = np.nan
+    flat, _ = cast(Scene(), rng, beams=32, azimuths=512, max_range_m=60.0)  # nothing but road
+    extra = {1: np.zeros((0, 6), np.float32), 2: flat, 3: nan_scan}
+    times = write_tiny_sequence(tmp_path / "data/raw/seq-a", seed=1, scans=5, extra=extra)
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    params["data"]["sequences"] = ["seq-a"]
+    params["label_lidar"]["segmenter"] = segmenter
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    return times
+
+
+def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
+    times = setup_world(tmp_path, monkeypatch)
+    with caplog.at_level("INFO"):
+        code, out = run("segment_ground", "--sequence", "seq-a")
+    assert code == 0, out
+    assert "40 non-finite points dropped" in caplog.text
+    g = open_store("data/work/seq-a/ground.zarr")
+    assert g["t_us"][:].tolist() == times
+    finite, ground, fov = (Ragged(g, k) for k in ("finite", "ground", "in_radar_fov"))
+    assert len(finite[1]) == 0 and len(ground[1]) == 0  # empty scan passes as empty
+    assert ground[2].mean() > 0.95  # the flat scan is ground
+    assert finite[3].sum() == 360 and not ground[3][~finite[3]].any() and not fov[3][~finite[3]].any()
+    assert (Path("data/work/seq-a/ground.zarr/config.json")).is_file()
+
+    code, out = run("label_lidar", "--sequence", "seq-a")
+    assert code == 0, out
+    raw = open_store("data/work/seq-a/labels_raw.zarr")
+    src, lab = Ragged(raw, "source_id"), Ragged(raw, "label")
+    assert src.values.dtype == np.int32 and lab.values.dtype == np.uint8
+    assert [len(lab[i]) for i in range(5)] == [len(finite[i]) for i in range(5)]
+
+    code, out = run("refine_labels", "--sequence", "seq-a")
+    assert code == 0, out
+    ref = open_store("data/work/seq-a/labels.zarr")
+    keep, refined = Ragged(ref, "keep"), Ragged(ref, "label")
+    for i in range(5):
+        assert np.array_equal(keep[i], finite[i] & ~ground[i] & fov[i])
+        assert refined[i].dtype == np.uint8 and len(refined[i]) == len(finite[i])
+
+    code, out = run("evaluate_labels")
+    assert code == 0, out
+    m = json.loads(Path("data/metrics/labels.json").read_text())
+    for c in ("vehicle", "vegetation", "building"):
+        assert f"overall_raw_iou_{c}" in m and f"overall_geometric_refined_iou_{c}" in m
+    assert m["overall_refined_iou_building"] >= m["overall_raw_iou_building"]
+    assert m["overall_refined_iou_vegetation"] > m["overall_raw_iou_vegetation"]
+    assert m["overall_refined_iou_vehicle"] >= m["overall_raw_iou_vehicle"]
+    assert Path("data/reports/labels/seq-a.png").is_file()
+
+
+def test_wrong_length_truth_and_unknown_segmenter_fail_clearly(tmp_path, monkeypatch):
+    times = setup_world(tmp_path, monkeypatch)
+    assert run("segment_ground", "--sequence", "seq-a")[0] == 0
+    bad = Path(f"data/raw/seq-a/groundtruth/lidar/{times[0]}.label")
+    n = bad.stat().st_size // 4
+    bad.write_bytes(bad.read_bytes()[:-8])
+    code, out = run("label_lidar", "--sequence", "seq-a")
+    assert code == 2 and bad.name in out and str(n - 2) in out and str(n) in out
+    assert not Path("data/work/seq-a/labels_raw.zarr").exists()
+    params = yaml.safe_load(Path("params.yaml").read_text())
+    params["label_lidar"]["segmenter"] = "pointnet"
+    Path("params.yaml").write_text(yaml.safe_dump(params))
+    code, out = run("label_lidar", "--sequence", "seq-a")
+    assert code == 2 and "pointnet" in out and "geometric" in out and "torchscript" in out
+
+
+def test_dvc_params_of_the_label_stages_exist():
+    dvc = yaml.safe_load((ROOT / "dvc.yaml").read_text())
+    fields = Params().model_dump()
+    for name in ("segment_ground", "label_lidar", "refine_labels", "evaluate_labels"):
+        stage = dvc["stages"][name]
+        stage = stage.get("do", stage)
+        assert re.search(rf"stages\.{name}\b", stage["cmd"])
+        for key in stage["params"]:
+            node = fields
+            for part in key.split("."):
+                assert part in node, f"{name}: params key {key} is not in the config models"
+                node = node[part]
