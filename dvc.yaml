@@ -1,3 +1,4 @@
+# radseg pipeline. Each stage is one `radseg <stage>` CLI; `dvc repro` runs what changed.
 stages:
   segment_ground:
     foreach: ${data.sequences}

@@ -60,7 +60,7 @@ def raw_to_learning_lut() -> np.ndarray:
 
 
 def read_label(path: str | Path, num_points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Read a ``.label`` file as (semantic raw id [N] int32, instance id [N] int32).
+    """Read a ``.label`` file as (semantic raw id [N] uint16, instance id [N] uint16).
 
     With ``num_points``, a file of another length is a DataFormatError naming both lengths.
     """
@@ -73,8 +73,8 @@ def read_label(path: str | Path, num_points: int | None = None) -> tuple[np.ndar
         raise DataFormatError(path, f"size {size} bytes is not a multiple of 4 (uint32 per point)")
     raw = np.fromfile(path, dtype="<u4")
     if num_points is not None and raw.shape[0] != num_points:
-        raise DataFormatError(path, f"has {raw.shape[0]} labels but its scan has {num_points} points")
-    return (raw & 0xFFFF).astype(np.int32), (raw >> 16).astype(np.int32)
+        raise DataFormatError(path, f"has {raw.shape[0]} labels but the scan has {num_points} points")
+    return (raw & 0xFFFF).astype(np.uint16), (raw >> 16).astype(np.uint16)
 
 
 def write_label(path: str | Path, semantic: np.ndarray, instance: np.ndarray | None = None) -> Path:
@@ -82,7 +82,7 @@ def write_label(path: str | Path, semantic: np.ndarray, instance: np.ndarray | N
     sem = np.asarray(semantic, dtype=np.int64)
     inst = np.zeros_like(sem) if instance is None else np.asarray(instance, dtype=np.int64)
     if sem.ndim != 1 or inst.shape != sem.shape:
-        raise ValueError(f"semantic and instance must be equal-length 1-D arrays, got {sem.shape}, {inst.shape}")
+        raise ValueError(f"semantic {sem.shape} and instance {inst.shape} must be equal-length 1-D arrays")
     if sem.size and (sem.min() < 0 or sem.max() > 0xFFFF or inst.min() < 0 or inst.max() > 0xFFFF):
         raise ValueError("semantic and instance ids must fit in 16 bits")
     packed = ((inst << 16) | sem).astype("<u4")
