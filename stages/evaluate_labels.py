@@ -86,8 +86,8 @@ def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PAR
                     xy = seq.lidar(i)[:, :2]
                     panels = [bev_panel(xy, lab, k, gt, cfg.bev_half_width_m, cfg.bev_px_per_m)
                               for lab in (raw[i], refined[i])]
-                    img = side_by_side(panels, [f"{sequence} {t_us[i]} raw", "refined (magenta: wrong)"
-                                                if gt is not None else "refined"])
+                    img = side_by_side(panels, [f"{sequence} {t_us[i]}: raw {p.label_lidar.segmenter} labels",
+                                                "after refinement (Algorithm 1)"])
                     Image.fromarray(img).save(tmp_reports / f"{sequence}.png")
             if has_gt:
                 for kind, cm in cms.items():

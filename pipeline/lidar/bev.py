@@ -14,8 +14,8 @@ def bev_panel(xy: np.ndarray, labels: np.ndarray, keep: np.ndarray, gt: np.ndarr
               half_width_m: float, px_per_m: float) -> np.ndarray:
     """[H, W, 3] uint8 top view (x up, y left) of points xy [N, 2] in metres around the origin.
 
-    Kept points are coloured by ``labels``; where ``gt`` is given and differs, in magenta, drawn
-    last and 2x2 pixels so errors stand out; other points in dark grey.
+    Kept points (2x2 pixels) are coloured by ``labels``, or magenta where ``gt`` is given and
+    differs (drawn last, so errors stand out); other points are single dark-grey pixels.
     """
     size = int(round(2 * half_width_m * px_per_m))
     img = np.zeros((size, size, 3), dtype=np.uint8)
@@ -25,14 +25,15 @@ def bev_panel(xy: np.ndarray, labels: np.ndarray, keep: np.ndarray, gt: np.ndarr
     ctx = inside & ~keep
     img[row[ctx], col[ctx]] = CONTEXT_RGB
     k = inside & keep
-    img[row[k], col[k]] = CLASS_RGB[labels[k]]
-    if gt is not None:
-        e = k & (labels != gt)
+    e = k & (labels != gt) if gt is not None else np.zeros_like(k)
+    for sel, rgb in ((k & ~e, CLASS_RGB[labels[k & ~e]]), (e, ERROR_RGB)):  # errors drawn last
         for dr in (0, 1):
             for dc in (0, 1):
-                r, c = np.clip(row[e] + dr, 0, size - 1), np.clip(col[e] + dc, 0, size - 1)
-                img[r, c] = ERROR_RGB
+                img[np.clip(row[sel] + dr, 0, size - 1), np.clip(col[sel] + dc, 0, size - 1)] = rgb
     return img
+
+
+LEGEND = "grey noise, blue vehicle, green vegetation, orange building, magenta wrong, dark: not in radar FOV / ground"
 
 
 def side_by_side(panels: list[np.ndarray], titles: list[str], gap_px: int = 8) -> np.ndarray:
@@ -41,11 +42,12 @@ def side_by_side(panels: list[np.ndarray], titles: list[str], gap_px: int = 8) -
 
     h = max(p.shape[0] for p in panels)
     w = sum(p.shape[1] for p in panels) + gap_px * (len(panels) - 1)
-    canvas = Image.new("RGB", (w, h + 20), (255, 255, 255))
+    canvas = Image.new("RGB", (w, h + 36), (255, 255, 255))
     draw = ImageDraw.Draw(canvas)
     x = 0
     for p, t in zip(panels, titles, strict=True):
         canvas.paste(Image.fromarray(p), (x, 20))
         draw.text((x + 4, 4), t, fill=(0, 0, 0))
         x += p.shape[1] + gap_px
+    draw.text((4, h + 22), LEGEND, fill=(0, 0, 0))
     return np.asarray(canvas)
