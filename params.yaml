@@ -11,7 +11,7 @@ data:
 
 segment_ground:
   patchwork:                 # Patchwork++ (pypatchworkpp.Parameters), lidar frame, metres
-    sensor_height: 1.723     # lidar height above the ground
+    sensor_height: 1.9       # lidar height above the ground (synthetic world: 1.9; Patchwork++ default 1.723)
     max_range: 80.0          # farther points are not ground candidates
     min_range: 2.7           # nearer points are not ground candidates
     th_dist: 0.125           # point-to-plane distance threshold of a ground patch
@@ -21,7 +21,7 @@ segment_ground:
     enable_RVPF: true        # region-wise vertical plane fitting
     enable_TGR: true         # temporal ground revert
   fov:                       # the radar's field of view, seen from the radar origin
-    half_vfov_deg: 2.0       # vertical FOV, degrees either side of the radar's horizontal plane
+    half_vfov_deg: 1.8       # vertical FOV, degrees either side of the radar's horizontal plane (= simulate.radar.vertical_fov_deg)
     max_range_m: 200.0       # radar range: points farther away (horizontally) are outside
 
 label_lidar:
@@ -94,17 +94,17 @@ label_lidar:
       manmade: building
       vegetation: vegetation
 
-refine_labels:               # Algorithm 1
-  eps_m: 0.7                 # DBSCAN eps over vegetation points
+refine_labels:               # Algorithm 1; thresholds tuned on data.train of the synthetic world (bench/tune_refine.py)
+  eps_m: 1.5                 # DBSCAN eps over vegetation points
   min_samples: 5             # DBSCAN min_samples
-  min_cluster_points: 30     # vegetation clusters with fewer points get no box
+  min_cluster_points: 10     # vegetation clusters with fewer points get no box
   aabb_margin_m: 0.0         # shrink each box by this much on every side
   aabb_relabel: [noise, building]  # classes a vegetation box turns into vegetation (vehicles are kept)
-  radius_m: 0.5              # r: neighbourhood radius of the line/plane test
+  radius_m: 1.6              # r: neighbourhood radius of the line/plane test
   min_neighbours: 10         # n: the test runs when a neighbourhood has more points than this
-  linear_ratio: 0.1          # linear if s2/s1 is below this
+  linear_ratio: 0.05         # linear if s2/s1 is below this
   planar_ratio: 0.1          # planar if s3/s2 is below this
-  scope: fov                 # points that take part: fov (non-ground inside the radar FOV) | nonground
+  scope: nonground           # points that take part: fov (non-ground inside the radar FOV) | nonground
 
 evaluate_labels:
   groundtruth_dir: groundtruth/lidar  # per-scan truth relative to the sequence (sequences without it are skipped)

@@ -1,7 +1,8 @@
 """Speed of the lidar label stages on 64-beam ray-cast scans, one core.
 
 Prints scans/s for segment_ground (Patchwork++ + FOV filter), label_lidar with the geometric
-segmenter, and refine_labels (Algorithm 1, on simulated-segmenter labels; both refinement scopes).
+segmenter, and refine_labels (Algorithm 1, on simulated-segmenter labels; both refinement scopes),
+with the settings of params.yaml.
 Targets (issue 4): segment_ground >= 20, refine >= 5, geometric >= 5 scans/s.
 """
 
@@ -20,7 +21,6 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.config import Params  # noqa: E402
 from pipeline.lidar.fov import in_radar_fov  # noqa: E402
 from pipeline.lidar.ground import GroundSegmenter, finite_mask  # noqa: E402
 from pipeline.lidar.refine import refine  # noqa: E402
@@ -28,6 +28,7 @@ from pipeline.lidar.segmenters import ScanInput, get_segmenter  # noqa: E402
 from pipeline.lidar.segmenters.simulated import add_errors  # noqa: E402
 from pipeline.lidar.taxonomy import class_lut, to_classes  # noqa: E402
 from pipeline.lidar.testscene import cast, random_scene  # noqa: E402
+from stages.common import load_params  # noqa: E402
 from stages.refine_labels import refine_config  # noqa: E402
 
 T_RADAR_LIDAR = np.array([[1.0, 0, 0, 0], [0, -1.0, 0, 0], [0, 0, -1.0, -0.3], [0, 0, 0, 1]])
@@ -41,11 +42,16 @@ def rate(fn, items) -> float:
     return len(items) / (time.perf_counter() - t)
 
 
-def main(n: int = 8) -> None:
-    p = Params()
+def main(n: int = 6) -> None:
+    p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
+    for azimuths in (1024, 2048):
+        run(p, n, azimuths)
+
+
+def run(p, n: int, azimuths: int) -> None:
     rng = np.random.default_rng(0)
-    scans = [cast(random_scene(rng), rng) for _ in range(n)]
-    print(f"{n} scans of {np.mean([len(s[0]) for s in scans]):.0f} points (64 beams x 2048 azimuths)")
+    scans = [cast(random_scene(rng), rng, beams=64, azimuths=azimuths) for _ in range(n)]
+    print(f"== {n} scans of {np.mean([len(s[0]) for s in scans]):.0f} points (64 beams x {azimuths} azimuths)")
     pw = GroundSegmenter()
     fov_cfg = p.segment_ground.fov
 
@@ -67,8 +73,9 @@ def main(n: int = 8) -> None:
     for scope in ("fov", "nonground"):
         items = [(s[0], lab, (~f[0] & f[1]) if scope == "fov" else ~f[0])
                  for s, f, lab in zip(scans, flags, labels, strict=True)]
+        mark = " <- params.yaml" if scope == p.refine_labels.scope else ""
         print(f"refine_labels scope={scope}: {rate(lambda it: refine(it[0][:, :3], it[1], rcfg, it[2]), items):6.1f}"
-              f" scans/s (target >= 5; {np.mean([it[2].sum() for it in items]):.0f} points/scan take part)")
+              f" scans/s (target >= 5; {np.mean([it[2].sum() for it in items]):.0f} points/scan take part){mark}")
 
 
 if __name__ == "__main__":

@@ -83,7 +83,7 @@ class PatchworkParams(Section):
 class FovParams(Section):
     """The radar's field of view as seen from the radar origin."""
 
-    half_vfov_deg: float = Field(2.0, gt=0, le=45, description="vertical FOV, degrees either side of horizontal")
+    half_vfov_deg: float = Field(1.8, gt=0, le=45, description="vertical FOV, degrees either side of horizontal")
     max_range_m: float = Field(200.0, gt=0, description="radar range: farther points are outside")
 
 
@@ -172,17 +172,17 @@ class LabelLidarParams(Section):
 class RefineLabelsParams(Section):
     """Algorithm 1 thresholds."""
 
-    eps_m: float = Field(0.7, gt=0, description="DBSCAN eps over vegetation points")
+    eps_m: float = Field(1.5, gt=0, description="DBSCAN eps over vegetation points")
     min_samples: int = Field(5, ge=1, description="DBSCAN min_samples")
-    min_cluster_points: int = Field(30, ge=1, description="clusters with fewer points get no box")
+    min_cluster_points: int = Field(10, ge=1, description="clusters with fewer points get no box")
     aabb_margin_m: float = Field(0.0, ge=0, description="shrink each box by this on every side")
     aabb_relabel: list[str] = Field(default_factory=lambda: ["noise", "building"],
                                     description="classes a vegetation box may turn into vegetation")
-    radius_m: float = Field(0.5, gt=0, description="r: neighbourhood radius of the structure test")
+    radius_m: float = Field(1.6, gt=0, description="r: neighbourhood radius of the structure test")
     min_neighbours: int = Field(10, ge=2, description="n: test when the neighbourhood has more points")
-    linear_ratio: float = Field(0.1, gt=0, le=1, description="linear if s2/s1 below this")
+    linear_ratio: float = Field(0.05, gt=0, le=1, description="linear if s2/s1 below this")
     planar_ratio: float = Field(0.1, gt=0, le=1, description="planar if s3/s2 below this")
-    scope: str = Field("fov", description="points that take part: fov (non-ground in radar FOV) | nonground")
+    scope: str = Field("nonground", description="points that take part: fov (non-ground in radar FOV) | nonground")
 
     @model_validator(mode="after")
     def _choices(self) -> RefineLabelsParams:

@@ -23,14 +23,14 @@ from pipeline.lidar.taxonomy import BUILDING, NOISE, VEGETATION
 
 @dataclass
 class RefineConfig:
-    eps_m: float = 0.7  # DBSCAN neighbourhood radius
+    eps_m: float = 1.5  # DBSCAN neighbourhood radius
     min_samples: int = 5  # DBSCAN core-point count
-    min_cluster_points: int = 30  # clusters smaller than this get no box
+    min_cluster_points: int = 10  # clusters smaller than this get no box
     aabb_margin_m: float = 0.0  # shrink each box by this much on every side
     aabb_relabel: tuple[int, ...] = field(default=(NOISE, BUILDING))  # classes a box may turn into vegetation
-    radius_m: float = 0.5  # neighbourhood radius r of the structure test
+    radius_m: float = 1.6  # neighbourhood radius r of the structure test
     min_neighbours: int = 10  # n: the test runs when |P| > n
-    linear_ratio: float = 0.1  # linear if s2/s1 below this
+    linear_ratio: float = 0.05  # linear if s2/s1 below this
     planar_ratio: float = 0.1  # planar if s3/s2 below this
     aabb: bool = True  # run step 1
     structure: bool = True  # run step 2
@@ -87,34 +87,31 @@ def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats
     if veg.size == 0:
         return out
     tree = tree if tree is not None else cKDTree(xyz)
-    pairs = cKDTree(xyz[veg]).sparse_distance_matrix(tree, cfg.radius_m, output_type="ndarray")
-    i, j = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
-    count = np.bincount(i, minlength=veg.size)
+    # A [V, N]: A[q, j] = 1 where point j lies within r of vegetation point q (q itself included)
+    A = cKDTree(xyz[veg]).sparse_distance_matrix(tree, cfg.radius_m, output_type="coo_matrix").tocsr()
+    A.data[:] = 1.0
+    count = np.diff(A.indptr)
     tested = count > cfg.min_neighbours
     stats.tested += int(tested.sum())
-    keep = tested[i]
-    i, j = i[keep], j[keep]
-    if i.size == 0:
-        return out
-    d = xyz[j] - xyz[veg[i]]  # offsets from the query point, for precision
-    n = count.astype(np.float64)
-    mean = np.stack([np.bincount(i, d[:, k], minlength=veg.size) for k in range(3)], 1) / np.maximum(n, 1)[:, None]
-    second = np.empty((veg.size, 3, 3))
-    for a in range(3):
-        for b in range(a, 3):
-            second[:, a, b] = second[:, b, a] = np.bincount(i, d[:, a] * d[:, b], minlength=veg.size)
     sel = np.flatnonzero(tested)
-    cov = second[sel] / n[sel, None, None] - mean[sel, :, None] * mean[sel, None, :]
+    if sel.size == 0:
+        return out
+    A = A[sel]
+    c = xyz - xyz.mean(0)  # centred for precision
+    moments = np.column_stack([c, c[:, [0, 0, 0, 1, 1, 2]] * c[:, [0, 1, 2, 1, 2, 2]]])  # [N, 9]
+    sums = np.asarray(A @ moments) / count[sel, None]  # per-neighbourhood means of x, y, z, xx, xy, ...
+    mean = sums[:, :3]
+    second = sums[:, [3, 4, 5, 4, 6, 7, 5, 7, 8]].reshape(-1, 3, 3)
+    cov = second - mean[:, :, None] * mean[:, None, :]
     lam = np.clip(np.linalg.eigvalsh(cov), 0.0, None)  # ascending: lam3 <= lam2 <= lam1
     s3, s2, s1 = np.sqrt(lam[:, 0]), np.sqrt(lam[:, 1]), np.sqrt(lam[:, 2])
     with np.errstate(divide="ignore", invalid="ignore"):
         linear = s2 < cfg.linear_ratio * s1
         planar = s3 < cfg.planar_ratio * s2
-    structured = np.zeros(veg.size, dtype=bool)
-    structured[sel] = (linear | planar) & (s1 > 0)
+    structured = (linear | planar) & (s1 > 0)
     stats.structured += int(structured.sum())
-    hit = j[structured[i]]
-    hit = np.unique(hit[labels[hit] == VEGETATION])
+    hit = np.unique(A[np.flatnonzero(structured)].indices)
+    hit = hit[labels[hit] == VEGETATION]
     out[hit] = BUILDING
     stats.to_building += int(hit.size)
     return out
