@@ -29,7 +29,9 @@ label_lidar:
   geometric:                 # shape features, no weights
     voxel_m: 0.25            # feature voxel size
     feature_radius_m: 0.75   # neighbourhood radius of the shape features
-    cluster_voxel_m: 0.5     # voxel size of the connected-component clustering
+    cluster_voxel_m: 1.0     # voxel centroids closer than this join one cluster
+    ref_range_m: 10.0        # beyond this range the cluster radius grows in proportion to range
+    feature_ref_range_m: 20.0  # beyond this range the feature radius grows in proportion to range
     min_cluster_points: 15   # smaller clusters are noise (other-object)
     vehicle_length_m: [2.5, 13.0]  # vehicle footprint long side range
     vehicle_width_m: [0.0, 3.2]    # footprint short side range (0: a car seen from one side is a line)
@@ -38,6 +40,8 @@ label_lidar:
     scatter_thr: 0.25        # scatter s3/s1 above this is vegetation
     building_min_height_m: 2.5  # vertical surfaces under a column taller than this are buildings, else fences
     pole_max_width_m: 0.8    # tall clusters with a narrower footprint are poles
+    low_height_m: 0.25       # points lower than this above the ground are other-object (curbs, remnants)
+    sparse_max_neighbours: 6 # high voxels with at most this many neighbour voxels and no surface are vegetation
   labels:                    # per-scan label files from a model run elsewhere
     folder: data/raw/{sequence}/predictions  # {sequence} becomes the sequence folder name
     format: semantickitti    # semantickitti (<t_us>.label, uint32) | nuscenes (<t_us>.bin, uint8)

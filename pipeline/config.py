@@ -97,7 +97,9 @@ class GeometricParams(Section):
 
     voxel_m: float = Field(0.25, gt=0, description="feature voxel size")
     feature_radius_m: float = Field(0.75, gt=0, description="neighbourhood radius of the shape features")
-    cluster_voxel_m: float = Field(0.5, gt=0, description="voxel size of the connected-component clustering")
+    cluster_voxel_m: float = Field(1.0, gt=0, description="voxels closer than this are one cluster")
+    ref_range_m: float = Field(10.0, gt=0, description="beyond this range the cluster radius grows with range")
+    feature_ref_range_m: float = Field(20.0, gt=0, description="beyond this range the feature radius grows")
     min_cluster_points: int = Field(15, ge=1, description="smaller clusters are noise")
     vehicle_length_m: tuple[float, float] = Field((2.5, 13.0), description="vehicle footprint long side range")
     vehicle_width_m: tuple[float, float] = Field((0.0, 3.2), description="vehicle footprint short side range")
@@ -106,6 +108,9 @@ class GeometricParams(Section):
     scatter_thr: float = Field(0.25, gt=0, lt=1, description="scatter s3/s1 above this is vegetation")
     building_min_height_m: float = Field(2.5, gt=0, description="structures taller than this are buildings")
     pole_max_width_m: float = Field(0.8, gt=0, description="thin tall clusters narrower than this are poles")
+    low_height_m: float = Field(0.25, ge=0, description="points lower above the ground are other-object")
+    sparse_max_neighbours: int = Field(6, ge=0, description="high voxels with at most this many neighbour "
+                                       "voxels (and no surface) are vegetation")
 
 
 class LabelFilesParams(Section):

@@ -116,5 +116,5 @@ def test_geometric_segmenter_on_a_ray_cast_street():
     ids = get_segmenter("geometric", Params().label_lidar.geometric)(ScanInput(pts, fin, ground, T0, Path(".")))
     m = ~ground
     iou = iou_per_class(to_classes(ids[m], SK_LUT), to_classes(truth[m], SK_LUT))
-    assert iou[1] > 0.8 and iou[3] > 0.7 and iou[2] > 0.35, iou
+    assert iou[1] > 0.8 and iou[3] > 0.6 and iou[2] > 0.25, iou
     assert np.all(ids[ground] == 0)

@@ -8,8 +8,13 @@ import numpy as np
 def voxelize(xyz: np.ndarray, size_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Voxel keys of points [N, 3]: (unique keys [V, 3] int64, inverse [N] voxel index of each point)."""
     keys = np.floor(xyz / size_m).astype(np.int64)
-    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return uniq, inverse.reshape(-1)
+    if keys.shape[0] == 0:
+        return keys, np.zeros(0, dtype=np.int64)
+    lo = keys.min(0)
+    span = keys.max(0) - lo + 1
+    code = ((keys[:, 0] - lo[0]) * span[1] + (keys[:, 1] - lo[1])) * span[2] + (keys[:, 2] - lo[2])
+    _, first, inverse = np.unique(code, return_index=True, return_inverse=True)  # 1-D: faster than axis=0
+    return keys[first], inverse.reshape(-1)
 
 
 def voxel_means(xyz: np.ndarray, inverse: np.ndarray, num_voxels: int) -> np.ndarray:
@@ -85,3 +90,37 @@ def shape_features(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, weight: np.nda
         "scatter": np.where(s1 > 0, s3 / safe, 0.0),
         "normal_z": np.abs(vec[:, 2, 0]),
     }
+
+
+def radius_pairs(xyz: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All (i, j) with |xyz[i] - xyz[j]| <= radii[i] (a per-point radius), i == j included.
+
+    Queries are grouped by radius (levels a factor sqrt(2) apart), one tree search per level.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(xyz)
+    radii = np.asarray(radii, dtype=np.float64)
+    level = np.ceil(2 * np.log2(radii / radii.min())).astype(np.int64) if radii.size else radii.astype(np.int64)
+    out_i, out_j = [], []
+    for lv in np.unique(level):
+        q = np.flatnonzero(level == lv)
+        pairs = cKDTree(xyz[q]).sparse_distance_matrix(tree, float(radii[q].max()), output_type="ndarray")
+        i, j = q[pairs["i"]], pairs["j"].astype(np.int64)
+        ok = pairs["v"] <= radii[i]
+        out_i.append(i[ok])
+        out_j.append(j[ok])
+    if not out_i:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def components(num: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """[num] connected-component id of each node of the undirected graph with edges (i, j)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    order = np.argsort(i, kind="stable")
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(i, minlength=num))])
+    graph = csr_matrix((np.ones(i.size, dtype=np.int8), j[order], indptr), shape=(num, num))
+    return connected_components(graph, directed=False)[1].astype(np.int64)

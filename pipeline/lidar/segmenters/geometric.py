@@ -1,13 +1,17 @@
 """A segmenter without weights: clusters of non-ground points classified by shape.
 
-1. Height above ground: z minus the z of the nearest ground point (in x, y).
-2. Clusters: connected components of occupied ``cluster_voxel_m`` voxels (26-adjacency).
+1. Height above ground: z minus the z of the nearest ground point (in x, y); points lower than
+   ``low_height_m`` (curbs, ground remnants) are other-object.
+2. Clusters: connected components of ``voxel_m`` voxel centroids closer than ``cluster_voxel_m``,
+   a radius that grows in proportion to range beyond ``ref_range_m`` (scans thin out with range).
 3. Whole clusters: too few points -> other-object; a footprint (oriented by PCA in x, y),
    top and bottom like a vehicle -> car (truck if longer than 7 m); thin and tall -> pole.
-4. The rest, per ``voxel_m`` voxel, from the eigen features of its ``feature_radius_m``
-   neighbourhood: scattered -> vegetation; vertical surface -> building (fence if the cluster
-   is lower than ``building_min_height_m``); high horizontal surface -> building; linear ->
-   pole; otherwise vegetation. One majority vote over the same neighbourhood smooths the result.
+4. The rest, per voxel, from the eigen features of its ``feature_radius_m`` neighbourhood (growing
+   beyond ``feature_ref_range_m``): scattered, or sparse (few neighbour voxels) and high ->
+   vegetation; vertical surface -> building, or fence where its x, y column is lower than
+   ``building_min_height_m``; high horizontal surface -> building; linear -> pole; anything
+   else -> building in a tall column, other-object otherwise. One weighted majority vote over the
+   same neighbourhood smooths the result.
 Output: SemanticKITTI raw ids, lidar frame z up.
 """
 
@@ -17,7 +21,7 @@ import numpy as np
 
 from pipeline.io.semantickitti import RAW_IDS
 from pipeline.lidar.segmenters import ScanInput
-from pipeline.lidar.shape import connected_voxels, neighbourhood_pairs, shape_features, voxel_means, voxelize
+from pipeline.lidar.shape import components, radius_pairs, shape_features, voxel_means, voxelize
 
 CAR, TRUCK, BUILDING, FENCE = RAW_IDS["car"], RAW_IDS["truck"], RAW_IDS["building"], RAW_IDS["fence"]
 VEGETATION, POLE, OTHER = RAW_IDS["vegetation"], RAW_IDS["pole"], RAW_IDS["other-object"]
@@ -78,9 +82,24 @@ class GeometricSegmenter:
         """SemanticKITTI raw ids [M] for non-ground points [M, 3] given ground points [G, 3]."""
         cfg = self.cfg
         hag = height_above_ground(xyz, ground_xyz, -self.sensor_height_m)
+        ids = np.full(xyz.shape[0], OTHER, dtype=np.int32)  # low points: curbs, ground remnants
+        up = hag >= cfg.low_height_m
+        if up.any():
+            ids[up] = self._classify_raised(xyz[up], hag[up])
+        return ids
+
+    def _classify_raised(self, xyz: np.ndarray, hag: np.ndarray) -> np.ndarray:
+        cfg = self.cfg
+        # --- voxels, with neighbourhoods that widen beyond ref_range_m (scans thin out with range)
+        fkeys, finv = voxelize(xyz, cfg.voxel_m)
+        centre = voxel_means(xyz, finv, fkeys.shape[0])
+        weight = np.bincount(finv, minlength=fkeys.shape[0]).astype(np.float64)
+        rng_m = np.hypot(centre[:, 0], centre[:, 1])
+        ci, cj = radius_pairs(centre, cfg.cluster_voxel_m * np.maximum(1.0, rng_m / cfg.ref_range_m))
+        cluster = components(fkeys.shape[0], ci, cj)[finv]
+        i, j = radius_pairs(centre, cfg.feature_radius_m * np.maximum(1.0, rng_m / cfg.feature_ref_range_m))
+        f = shape_features(centre, i, j, weight)
         # --- clusters
-        ckeys, cinv = voxelize(xyz, cfg.cluster_voxel_m)
-        cluster = connected_voxels(ckeys)[cinv]
         num = int(cluster.max()) + 1
         size = np.bincount(cluster, minlength=num)
         top = np.full(num, -np.inf)
@@ -93,12 +112,6 @@ class GeometricSegmenter:
                    & (width >= cfg.vehicle_width_m[0]) & (width <= cfg.vehicle_width_m[1])
                    & (top >= cfg.vehicle_height_m[0]) & (top <= cfg.vehicle_height_m[1]) & (bottom < 0.8))
         pole = ~small & ~vehicle & (length <= cfg.pole_max_width_m) & (top > 2.0)
-        # --- per-voxel shape
-        fkeys, finv = voxelize(xyz, cfg.voxel_m)
-        centre = voxel_means(xyz, finv, fkeys.shape[0])
-        weight = np.bincount(finv, minlength=fkeys.shape[0]).astype(np.float64)
-        i, j = neighbourhood_pairs(centre, cfg.feature_radius_m)
-        f = shape_features(centre, i, j, weight)
         vhag = np.zeros(fkeys.shape[0])
         np.maximum.at(vhag, finv, hag)
         # local top: highest point of the voxel's x, y column (cluster_voxel_m cells)
@@ -109,12 +122,13 @@ class GeometricSegmenter:
         np.maximum.at(coltop, cinv2, vhag)
         tall = coltop[cinv2] >= cfg.building_min_height_m
         surface = f["planarity"] > cfg.planar_thr
-        lab = np.full(fkeys.shape[0], VEGETATION, dtype=np.int32)
+        lab = np.where(tall, BUILDING, OTHER).astype(np.int32)  # neither surface nor scatter
         lab[surface & (f["normal_z"] < 0.5)] = FENCE
         lab[surface & (f["normal_z"] < 0.5) & tall] = BUILDING
         lab[surface & (f["normal_z"] >= 0.5) & (vhag > 2.5)] = BUILDING
         lab[(f["linearity"] > 0.8) & ~surface] = POLE
         lab[f["scatter"] > cfg.scatter_thr] = VEGETATION
+        lab[~surface & (f["count"] <= cfg.sparse_max_neighbours) & (vhag > 2.0)] = VEGETATION  # porous crowns
         lab = _majority(lab, i, j, weight)
         ids = lab[finv]
         ids[vehicle[cluster]] = np.where(length[cluster] > 7.0, TRUCK, CAR)[vehicle[cluster]]
