@@ -22,7 +22,7 @@ segment_ground:
     enable_TGR: true         # temporal ground revert
   fov:                       # the radar's field of view, seen from the radar origin
     half_vfov_deg: 1.8       # vertical FOV, degrees either side of the radar's horizontal plane (= simulate.radar.vertical_fov_deg)
-    max_range_m: 200.0       # radar range: points farther away (horizontally) are outside
+    max_range_m: null        # radar range (m): farther points (horizontally) are outside; null = bins x resolution of the radar
 
 label_lidar:
   segmenter: simulated       # geometric | labels | torchscript | simulated (synthetic world only)

@@ -57,7 +57,7 @@ def run(p, n: int, azimuths: int) -> None:
 
     def seg_ground(s):
         fin = finite_mask(s[0])
-        return pw(s[0], fin), in_radar_fov(s[0], T_RADAR_LIDAR, fov_cfg.half_vfov_deg, fov_cfg.max_range_m) & fin
+        return pw(s[0], fin), in_radar_fov(s[0], T_RADAR_LIDAR, fov_cfg.half_vfov_deg, fov_cfg.max_range_m or 147.0) & fin
 
     print(f"segment_ground: {rate(seg_ground, scans):6.1f} scans/s (target >= 20)")
     flags = [seg_ground(s) for s in scans]

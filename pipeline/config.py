@@ -84,7 +84,8 @@ class FovParams(Section):
     """The radar's field of view as seen from the radar origin."""
 
     half_vfov_deg: float = Field(1.8, gt=0, le=45, description="vertical FOV, degrees either side of horizontal")
-    max_range_m: float = Field(200.0, gt=0, description="radar range: farther points are outside")
+    max_range_m: float | None = Field(None, gt=0, description="radar range: farther points are outside "
+                                      "(null: range bins x resolution of the sequence's first radar scan)")
 
 
 class SegmentGroundParams(Section):

@@ -39,6 +39,10 @@ def main(
     if len(seq.lidar_times_us) == 0:
         raise DataFormatError(seq.root, "sequence has no lidar scans to segment")
     T_radar_lidar = seq.T_radar_lidar()
+    max_range_m = cfg.fov.max_range_m
+    if max_range_m is None:
+        radar = seq.radar(0)
+        max_range_m = radar.num_bins * radar.resolution_m
     ground_seg = GroundSegmenter(GroundConfig(**cfg.patchwork.model_dump()))
     finite, ground, fov = [], [], []
     dropped = 0
@@ -48,11 +52,11 @@ def main(
         dropped += int((~fin).sum())
         finite.append(fin)
         ground.append(ground_seg(pts, fin))
-        fov.append(in_radar_fov(pts, T_radar_lidar, cfg.fov.half_vfov_deg, cfg.fov.max_range_m) & fin)
+        fov.append(in_radar_fov(pts, T_radar_lidar, cfg.fov.half_vfov_deg, max_range_m) & fin)
     total = sum(len(f) for f in finite)
-    log.info("%s: %d scans, %d points, %d non-finite points dropped, %.1f %% ground, %.1f %% in radar FOV",
-             sequence, len(finite), total, dropped, 100 * sum(g.sum() for g in ground) / max(total, 1),
-             100 * sum(f.sum() for f in fov) / max(total, 1))
+    log.info("%s: %d scans, %d points, %d non-finite points dropped, %.1f %% ground, %.1f %% in radar FOV "
+             "(+-%.1f deg, %.1f m)", sequence, len(finite), total, dropped, 100 * sum(g.sum() for g in ground) / max(total, 1),
+             100 * sum(f.sum() for f in fov) / max(total, 1), cfg.fov.half_vfov_deg, max_range_m)
     out = Path(p.data.work_dir) / sequence / "ground.zarr"
     with atomic_store(out) as g:
         write_dense(g, "t_us", np.asarray(seq.lidar_times_us, dtype=np.int64))
@@ -60,6 +64,7 @@ def main(
         write_ragged(g, "ground", ground)
         write_ragged(g, "in_radar_fov", fov)
         g.attrs["non_finite_points_dropped"] = dropped
+        g.attrs["radar_max_range_m"] = float(max_range_m)
     save_resolved(out, data=p.data, segment_ground=cfg)
 
 

@@ -32,7 +32,7 @@ def write_tiny_sequence(root: Path, seed: int = 0, scans: int = 3, beams: int = 
             pts, truth = cast(scene, rng, beams=beams, azimuths=azimuths)
         write_lidar_bin(root / "lidar" / f"{t}.bin", pts)
         write_label(root / "groundtruth" / "lidar" / f"{t}.label", truth, np.zeros_like(truth))
-    a, r = 16, 64
+    a, r = 16, 2000  # 2000 bins of 0.0596 m: the radar reaches 119.2 m
     az = np.arange(a) / a * 2 * np.pi
     scan = RadarScan(t_us=times[0], azimuth_t_us=times[0] + np.arange(a, dtype=np.int64) * 1000,
                      encoder=azimuth_to_encoder(az), valid=np.ones(a, bool),

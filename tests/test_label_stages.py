@@ -50,6 +50,7 @@ def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
     assert ground[2].mean() > 0.95  # the flat scan is ground
     assert finite[3].sum() == 360 and not ground[3][~finite[3]].any() and not fov[3][~finite[3]].any()
     assert (Path("data/work/seq-a/ground.zarr/config.json")).is_file()
+    assert np.isclose(g.attrs["radar_max_range_m"], 2000 * 0.0596)  # max_range_m: null -> the radar's range
 
     code, out = run("label_lidar", "--sequence", "seq-a")
     assert code == 0, out
