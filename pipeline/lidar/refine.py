@@ -15,6 +15,7 @@ depends only on positions, so evaluating every p at once gives the same result a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 
@@ -80,6 +81,7 @@ def aabb_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: Ref
 def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats,
                    tree=None) -> np.ndarray:
     """Step 2 on [N, 3] points and [N] uint8 labels; returns new labels."""
+    from scipy.sparse import csr_matrix
     from scipy.spatial import cKDTree
 
     out = labels.copy()
@@ -88,9 +90,10 @@ def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats
         return out
     tree = tree if tree is not None else cKDTree(xyz)
     # A [V, N]: A[q, j] = 1 where point j lies within r of vegetation point q (q itself included)
-    A = cKDTree(xyz[veg]).sparse_distance_matrix(tree, cfg.radius_m, output_type="coo_matrix").tocsr()
-    A.data[:] = 1.0
-    count = np.diff(A.indptr)
+    nbrs = tree.query_ball_point(xyz[veg], cfg.radius_m, return_sorted=False)  # grouped by query: CSR order
+    count = np.fromiter(map(len, nbrs), dtype=np.int64, count=veg.size)
+    cols = np.fromiter(chain.from_iterable(nbrs), dtype=np.int64, count=int(count.sum()))
+    A = csr_matrix((np.ones(cols.size), cols, np.concatenate([[0], np.cumsum(count)])), shape=(veg.size, len(xyz)))
     tested = count > cfg.min_neighbours
     stats.tested += int(tested.sum())
     sel = np.flatnonzero(tested)
