@@ -69,6 +69,7 @@ class HeightModel(torch.nn.Module):
         return torch.cat([-(z - 0.0).abs(), -(z - 1.0).abs(), -(z - 5.0).abs()], 1)
 
 
+@pytest.mark.filterwarnings("ignore:`torch.jit.script` is deprecated:DeprecationWarning")
 def test_torchscript_segmenter_runs_a_scripted_model(tmp_path):
     path = tmp_path / "m.pt"
     torch.jit.script(HeightModel()).save(str(path))
