@@ -44,6 +44,13 @@ def test_labels_segmenter_semantickitti_and_nuscenes(tmp_path):
     lut = class_lut("nuscenes", Params().label_lidar.class_map.nuscenes)
     assert seg.taxonomy == "nuscenes"
     assert to_classes(seg(scan_of(pts, root=seq)), lut).tolist() == [1, 2, 3, 0, 0]
+    # challenge index (what lidarseg models output): 4 car, 16 vegetation, 15 manmade, 1 barrier, 7 pedestrian
+    np.array([4, 16, 15, 1, 7], np.uint8).tofile(seq / f"{T0}.bin")
+    seg16 = get_segmenter("labels", ncfg.model_copy(update={"nuscenes_index": "challenge16"}))
+    assert to_classes(seg16(scan_of(pts, root=seq)), lut).tolist() == [1, 2, 3, 3, 0]
+    np.array([4, 16, 15, 1, 40], np.uint8).tofile(seq / f"{T0}.bin")
+    with pytest.raises(DataFormatError, match="id 40 is not a nuScenes challenge class"):
+        seg16(scan_of(pts, root=seq))
 
 
 def test_labels_segmenter_wrong_length_and_missing_file(tmp_path):
