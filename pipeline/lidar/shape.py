@@ -23,44 +23,6 @@ def voxel_means(xyz: np.ndarray, inverse: np.ndarray, num_voxels: int) -> np.nda
     return np.stack([np.bincount(inverse, xyz[:, k], minlength=num_voxels) for k in range(3)], 1) / count[:, None]
 
 
-def connected_voxels(keys: np.ndarray) -> np.ndarray:
-    """Connected components of occupied voxels [V, 3] under 26-adjacency: [V] component id."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    v = keys.shape[0]
-    if v == 0:
-        return np.zeros(0, dtype=np.int64)
-    lo = keys.min(0) - 1
-    span = keys.max(0) - lo + 2
-    code = ((keys[:, 0] - lo[0]) * span[1] + (keys[:, 1] - lo[1])) * span[2] + (keys[:, 2] - lo[2])
-    order = np.argsort(code)
-    sorted_code = code[order]
-    rows, cols = [np.arange(v)], [np.arange(v)]
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for dz in (-1, 0, 1):
-                if (dx, dy, dz) <= (0, 0, 0):
-                    continue  # the 13 "forward" offsets give every pair once
-                nb = code + (dx * span[1] + dy) * span[2] + dz
-                pos = np.clip(np.searchsorted(sorted_code, nb), 0, v - 1)
-                hit = sorted_code[pos] == nb
-                rows.append(np.flatnonzero(hit))
-                cols.append(order[pos[hit]])
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(v, v)).tocsr()
-    return connected_components(graph, directed=False)[1].astype(np.int64)
-
-
-def neighbourhood_pairs(xyz: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """All (i, j) with |xyz[i] - xyz[j]| <= radius_m, i == j included, as two int64 arrays."""
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(xyz)
-    pairs = tree.sparse_distance_matrix(tree, radius_m, output_type="ndarray")
-    return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
-
-
 def shape_features(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, weight: np.ndarray | None = None) -> dict:
     """Eigen features of each point's neighbourhood given by pairs (i, j).
 
