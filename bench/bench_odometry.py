@@ -2,7 +2,7 @@
 
 Synthetic motion-distorted 400 x 3360 scans (0.0438 m bins, 147 m range) of a random city; the
 noise floor is set so that a few % of bins exceed z_min, as in real Navtech scans. Prints scans/s
-and per-stage times (filter, surface points, registration). Target (issue 5): >= 40 scans/s.
+and per-stage wall times (filter, surface points, registration). Target (issue 5): >= 40 scans/s.
 Run: python bench/bench_odometry.py [--profile]
 """
 
@@ -39,10 +39,10 @@ def main(n_scans: int = 80, profile: bool = False) -> None:
 
         prof = cProfile.Profile()
         prof.enable()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for s in scans:
         odo.step(s)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if prof is not None:
         import pstats
 
@@ -60,7 +60,8 @@ def main(n_scans: int = 80, profile: bool = False) -> None:
         f"per scan: filter {ms['filter_s']:.2f} ms, surface points {ms['surfels_s']:.2f} ms, "
         f"registration {ms['registration_s']:.2f} ms, total {1e3 * wall / n_scans:.2f} ms"
     )
-    print(f"cfear3 throughput: {n_scans / wall:.1f} scans/s on one core (target >= 40)")
+    print(f"cfear3 throughput: {n_scans / wall:.1f} scans/s wall clock, {n_scans / cpu:.1f} scans/s of CPU time "
+          "(one thread; the CPU figure is the one unaffected by other load on the machine; target >= 40)")
 
 
 if __name__ == "__main__":
