@@ -40,7 +40,74 @@ class DataParams(Section):
         return self
 
 
+class RenderBevParams(Section):
+    """``render_bev``: LiDAR labels projected into the radar's polar grid."""
+
+    range_pool: int = Field(4, ge=1, le=64, description="pool this many raw range bins into one BEV bin")
+    min_range_m: float = Field(2.5, ge=0, description="no supervision nearer than this (m)")
+    max_range_m: float = Field(80.0, gt=0, description="LiDAR supervision range (m)")
+    max_gap_ms: float = Field(100.0, gt=0, description="an azimuth needs a LiDAR scan within this time (ms)")
+    time_quantum_us: int = Field(1000, ge=1, description="point/azimuth times rounded to this for pose lookup")
+
+    @model_validator(mode="after")
+    def _range_order(self) -> RenderBevParams:
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError(f"render_bev.min_range_m {self.min_range_m} must be below max_range_m {self.max_range_m}")
+        return self
+
+
+class TrainParams(Section):
+    """``train``: the radar U-Net (``dvc exp run -S train.lr=3e-4``)."""
+
+    seed: int = Field(0, description="seeds the weights and the window sampling")
+    lr: float = Field(1e-4, gt=0, description="AdamW learning rate")
+    weight_decay: float = Field(1e-6, ge=0, description="AdamW weight decay")
+    beta1: float = Field(0.9, gt=0, lt=1, description="AdamW beta1")
+    beta2: float = Field(0.999, gt=0, lt=1, description="AdamW beta2")
+    width: int = Field(8, ge=1, le=128, description="channels of the first U-Net level (doubling per level)")
+    depth: int = Field(3, ge=1, le=6, description="U-Net down/up levels")
+    epochs: int = Field(12, ge=1, description="epochs")
+    steps_per_epoch: int = Field(60, ge=1, description="optimiser steps per epoch")
+    batch_size: int = Field(8, ge=1, description="windows per step (global, over all processes)")
+    window_bins: int = Field(64, ge=8, description="range window (pooled bins); a multiple of 2**depth")
+    focal_alpha: float = Field(0.25, le=1, description="focal loss positive-class weight (<0 disables)")
+    focal_gamma: float = Field(2.0, ge=0, description="focal loss focusing exponent")
+    val_fraction: float = Field(0.15, ge=0, lt=1, description="last fraction of each training sequence held out")
+    val_scans: int = Field(8, ge=1, description="validation scans evaluated per epoch (evenly spaced)")
+    threads: int = Field(0, ge=0, description="torch threads per process; 0 = cores / processes")
+
+    @model_validator(mode="after")
+    def _window_fits(self) -> TrainParams:
+        if self.window_bins % 2**self.depth:
+            raise ValueError(f"train.window_bins {self.window_bins} must be a multiple of 2**depth = {2**self.depth}")
+        return self
+
+
+class SegmentRadarParams(Section):
+    """``segment_radar``: sliding-window inference and the masked radar images odometry reads."""
+
+    window_bins: int = Field(256, ge=8, description="sliding window along range (pooled bins)")
+    overlap: float = Field(0.25, ge=0, lt=1, description="fraction of a window shared with the next")
+    batch: int = Field(8, ge=1, description="windows per forward pass")
+    threshold: float = Field(0.5, gt=0, lt=1, description="probability above which a bin has the class")
+    variants: dict[str, list[str]] = Field(
+        default_factory=lambda: {"none_removed": ["vehicle", "vegetation", "building"],
+                                 "vehicle_removed": ["vegetation", "building"], "only_building": ["building"]},
+        description="masked radar image name -> classes whose bins are kept")
+
+
+class EvaluateSegmentationParams(Section):
+    """``evaluate_segmentation``: IoU tables and overlay pictures."""
+
+    weather_sequences: list[str] = Field(default_factory=list, description="test sequences in rain/snow")
+    overlay_scans: int = Field(3, ge=0, description="overlay PNGs per test sequence")
+
+
 class Params(Section):
     """The whole ``params.yaml``."""
 
     data: DataParams = Field(default_factory=DataParams)
+    render_bev: RenderBevParams = Field(default_factory=RenderBevParams)
+    train: TrainParams = Field(default_factory=TrainParams)
+    segment_radar: SegmentRadarParams = Field(default_factory=SegmentRadarParams)
+    evaluate_segmentation: EvaluateSegmentationParams = Field(default_factory=EvaluateSegmentationParams)

@@ -1,0 +1,169 @@
+"""Polar bird's-eye-view supervision: refined LiDAR labels projected into the radar's polar grid.
+
+For one radar scan (rows = azimuths, columns = range bins) the kept LiDAR points of the scans
+nearest in time are motion-compensated into the radar frame *at the time of the azimuth that
+sees them*: ``p_radar(t_a) = T_enu_radar(t_a)^-1 T_enu_lidar(t_p) p_lidar``, both poses
+SE(3)-interpolated from the INS pose tables (``t_p`` the point's own time). Each azimuth takes
+its points from the one LiDAR scan whose time is nearest the azimuth's time. Each class
+(vehicle, vegetation, building) is projected along height separately, so channels may overlap.
+The supervision mask marks the bins the LiDAR could have seen: range in [min, max) and an
+azimuth with a LiDAR scan within ``max_gap_us``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.io.radar_png import RadarScan
+from pipeline.radarseg import CLASSES
+from pipeline.radarseg.se3 import interpolate_poses, inverse
+
+
+@dataclass(frozen=True)
+class PolarGrid:
+    """The (pooled) polar grid of a radar: ``num_bins_raw`` raw bins pooled by ``range_pool``."""
+
+    num_bins_raw: int
+    resolution_m: float
+    range_pool: int = 1
+    min_range_m: float = 0.0
+    max_range_m: float = 80.0  # LiDAR supervision range
+
+    @property
+    def num_bins(self) -> int:
+        return -(-self.num_bins_raw // self.range_pool)
+
+    @property
+    def bin_size_m(self) -> float:
+        return self.resolution_m * self.range_pool
+
+    def range_m(self) -> np.ndarray:
+        """[R'] range of each pooled bin centre (m)."""
+        return (np.arange(self.num_bins) + 0.5) * self.bin_size_m
+
+    def supervised_bins(self) -> np.ndarray:
+        """[R'] bool: pooled bins whose centre lies inside the LiDAR range."""
+        r = self.range_m()
+        return (r >= self.min_range_m) & (r < self.max_range_m)
+
+
+@dataclass
+class LabelledLidarScan:
+    """Kept points of one LiDAR scan: lidar-frame ``xyz`` [N, 3] float64, point times [N] int64, class [N] uint8."""
+
+    t_us: int
+    xyz: np.ndarray
+    t_point_us: np.ndarray
+    label: np.ndarray
+
+    @classmethod
+    def from_raw(cls, t_us: int, points: np.ndarray, label: np.ndarray, keep: np.ndarray) -> LabelledLidarScan:
+        """From a raw [N, 6] ``.bin`` scan and its per-point ``label``/``keep`` (same order)."""
+        sel = keep & (label >= 1) & (label <= len(CLASSES))
+        p = points[sel]
+        return cls(t_us=int(t_us), xyz=p[:, :3].astype(np.float64),
+                   t_point_us=int(t_us) + np.round(p[:, 5].astype(np.float64) * 1e6).astype(np.int64),
+                   label=label[sel].astype(np.uint8))
+
+
+class PoseTrack:
+    """A sensor's poses ``T_enu_sensor`` at knot times, interpolated in SE(3) on demand.
+
+    Query times are rounded to ``quantum_us`` and each distinct time is interpolated once
+    (1 ms moves a car at 15 m/s by 1.5 cm, far below a range bin).
+    """
+
+    def __init__(self, t_us: np.ndarray, T_enu_sensor: np.ndarray, quantum_us: int = 1000):
+        self.t_us = np.asarray(t_us, dtype=np.int64)
+        self.T = np.asarray(T_enu_sensor, dtype=np.float64)
+        self.quantum_us = int(quantum_us)
+
+    def at(self, t_us: np.ndarray, origin: np.ndarray | None = None) -> np.ndarray:
+        """[N, 4, 4] poses at ``t_us``, left-multiplied by ``origin`` (e.g. a local frame's inverse)."""
+        t = np.asarray(t_us, dtype=np.int64)
+        if self.quantum_us > 1:
+            t = (t + self.quantum_us // 2) // self.quantum_us * self.quantum_us
+        uniq, inv = np.unique(t, return_inverse=True)
+        T = interpolate_poses(uniq, self.t_us, self.T)
+        if origin is not None:
+            T = origin @ T
+        return T[inv.reshape(-1)]
+
+
+def pool_power(power: np.ndarray, pool: int) -> np.ndarray:
+    """[A, R] uint8 -> [A, ceil(R / pool)] uint8, max over each group of ``pool`` range bins."""
+    if pool == 1:
+        return np.ascontiguousarray(power)
+    a, r = power.shape
+    rp = -(-r // pool)
+    pad = np.zeros((a, rp * pool), dtype=power.dtype)
+    pad[:, :r] = power
+    return pad.reshape(a, rp, pool).max(axis=2)
+
+
+def unpool_range(x: np.ndarray, pool: int, num_bins_raw: int) -> np.ndarray:
+    """Repeat the last axis ``pool`` times and crop to ``num_bins_raw`` (nearest-neighbour upsampling)."""
+    if pool == 1:
+        return x[..., :num_bins_raw]
+    return np.repeat(x, pool, axis=-1)[..., :num_bins_raw]
+
+
+def nearest_azimuth(phi: np.ndarray, azimuth_rad: np.ndarray) -> np.ndarray:
+    """Index of the nearest azimuth row (circularly) for each angle ``phi`` (rad); rows increasing in [0, 2 pi)."""
+    two_pi = 2.0 * np.pi
+    phi = np.mod(phi, two_pi)
+    n = len(azimuth_rad)
+    hi = np.searchsorted(azimuth_rad, phi) % n
+    lo = (hi - 1) % n
+    d_hi = np.abs(np.mod(phi - azimuth_rad[hi] + np.pi, two_pi) - np.pi)
+    d_lo = np.abs(np.mod(phi - azimuth_rad[lo] + np.pi, two_pi) - np.pi)
+    return np.where(d_lo <= d_hi, lo, hi)
+
+
+def _transform(T: np.ndarray, p: np.ndarray) -> np.ndarray:
+    return np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3]
+
+
+def render_scan(scan: RadarScan, lidar_scans: list[LabelledLidarScan], radar_track: PoseTrack,
+                lidar_track: PoseTrack, grid: PolarGrid, *, max_gap_us: int = 100_000,
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
+
+    ``lidar_scans`` are the candidate scans (any order); each azimuth uses the one nearest its time,
+    provided it is within ``max_gap_us``. Frames: poses are ``T_enu_radar`` / ``T_enu_lidar``.
+    """
+    A, Rp = scan.num_azimuths, grid.num_bins
+    labels = np.zeros((len(CLASSES), A, Rp), dtype=np.uint8)
+    mask = np.zeros((A, Rp), dtype=np.uint8)
+    az = scan.azimuth_rad
+    az_t = scan.azimuth_t_us
+    if not lidar_scans:
+        return labels, mask
+    cand_t = np.array([s.t_us for s in lidar_scans], dtype=np.int64)
+    gap = np.abs(az_t[:, None] - cand_t[None, :])  # [A, C]
+    nearest = np.argmin(gap, axis=1)
+    seen = gap[np.arange(A), nearest] <= max_gap_us
+    mask[:] = (seen & scan.valid)[:, None] & grid.supervised_bins()[None, :]
+
+    # local frame: the radar at the scan's own time (keeps ENU magnitudes out of the arithmetic)
+    origin = inverse(radar_track.at(np.array([scan.t_us]))[0])
+    xyz = np.concatenate([s.xyz for s in lidar_scans])
+    if len(xyz) == 0:
+        return labels, mask
+    t_p = np.concatenate([s.t_point_us for s in lidar_scans])
+    cls = np.concatenate([s.label for s in lidar_scans])
+    src = np.concatenate([np.full(len(s.xyz), j, dtype=np.int64) for j, s in enumerate(lidar_scans)])
+    p_local = _transform(lidar_track.at(t_p, origin), xyz)  # radar frame at scan time
+    # first guess of the azimuth from the scan-time frame, then move each point to its azimuth's time
+    a0 = nearest_azimuth(np.arctan2(p_local[:, 1], p_local[:, 0]), az)
+    T_local_radar = radar_track.at(az_t, origin)  # [A, 4, 4] radar at each azimuth time, local frame
+    T_radar_local = inverse(T_local_radar)
+    p = _transform(T_radar_local[a0], p_local)
+    a = nearest_azimuth(np.arctan2(p[:, 1], p[:, 0]), az)
+    r = np.hypot(p[:, 0], p[:, 1])
+    b = np.floor(r / grid.bin_size_m).astype(np.int64)
+    ok = (src == nearest[a]) & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
+    labels[cls[ok].astype(np.int64) - 1, a[ok], b[ok]] = 1
+    return labels, mask

@@ -1,0 +1,91 @@
+"""A light U-Net over polar radar: wrap-around padding along azimuth, zero padding along range.
+
+Input is raw power [B, 1, azimuth, range] on the 0-255 scale (uint8 or float); the model
+normalises it itself, so callers never need to know the constants. Output: [B, C, A, R] logits,
+one independent (sigmoid) channel per class. ``A`` and ``R`` must be multiples of ``2 ** depth``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from pipeline.radarseg import CLASSES
+
+POWER_MEAN = 40.0  # rough mean/std of Navtech power (0-255); a fixed affine map, not learned
+POWER_STD = 40.0
+
+
+@dataclass(frozen=True)
+class UNetSpec:
+    """What defines the architecture; stored in every checkpoint and checked on load."""
+
+    width: int = 8
+    depth: int = 3
+    classes: tuple[str, ...] = CLASSES
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["classes"] = list(self.classes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> UNetSpec:
+        return cls(width=int(d["width"]), depth=int(d["depth"]), classes=tuple(d["classes"]))
+
+
+class PolarConv(nn.Module):
+    """3x3 convolution padded circularly along azimuth (dim 2) and with zeros along range (dim 3)."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.conv = nn.Conv2d(cin, cout, 3, padding=(0, 1), bias=False)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = torch.cat([x[:, :, -1:], x, x[:, :, :1]], dim=2)  # wrap azimuth: row -1 and row A
+        return self.conv(x)
+
+
+def _block(cin: int, cout: int) -> nn.Sequential:
+    return nn.Sequential(PolarConv(cin, cout), nn.BatchNorm2d(cout), nn.ReLU(inplace=True),
+                         PolarConv(cout, cout), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class RadarUNet(nn.Module):
+    """U-Net with ``depth`` down/up levels, channels ``width * 2**level``."""
+
+    def __init__(self, spec: UNetSpec = UNetSpec()):
+        super().__init__()
+        if spec.width < 1 or spec.depth < 1:
+            raise ValueError(f"U-Net width and depth must be >= 1, got {spec.width}, {spec.depth}")
+        self.spec = spec
+        w = [spec.width * 2**i for i in range(spec.depth + 1)]
+        self.enc = nn.ModuleList([_block(1, w[0])] + [_block(w[i], w[i + 1]) for i in range(spec.depth)])
+        self.up = nn.ModuleList([nn.ConvTranspose2d(w[i + 1], w[i], 2, stride=2) for i in range(spec.depth)])
+        self.dec = nn.ModuleList([_block(2 * w[i], w[i]) for i in range(spec.depth)])
+        self.head = nn.Conv2d(w[0], len(spec.classes), 1)
+        nn.init.constant_(self.head.bias, -2.0)  # start from "mostly background"
+
+    @property
+    def multiple(self) -> int:
+        return 2**self.spec.depth
+
+    def forward(self, power: torch.Tensor) -> torch.Tensor:
+        # power is [B, 1, azimuth, range], 0-255
+        if power.dim() != 4 or power.shape[1] != 1:
+            raise ValueError(f"U-Net input must be [B, 1, azimuth, range], got {tuple(power.shape)}")
+        a, r = power.shape[-2:]
+        if a % self.multiple or r % self.multiple:
+            raise ValueError(f"U-Net input {a}x{r} must be a multiple of {self.multiple} in both axes")
+        x = (power.float() - POWER_MEAN) / POWER_STD
+        skips = []
+        for i, enc in enumerate(self.enc):
+            x = enc(x if i == 0 else F.max_pool2d(x, 2))
+            skips.append(x)
+        x = skips.pop()
+        for i in reversed(range(self.spec.depth)):
+            x = self.dec[i](torch.cat([self.up[i](x), skips.pop()], dim=1))
+        return self.head(x)
