@@ -31,7 +31,9 @@ class DataParams(Section):
         for split in ("train", "test"):
             extra = [s for s in getattr(self, split) if s not in known]
             if extra:
-                raise ValueError(f"data.{split} names {extra} which are not in data.sequences {self.sequences}")
+                raise ValueError(
+                    f"data.{split} names {extra} which are not in data.sequences {self.sequences}"
+                )
         overlap = set(self.train) & set(self.test)
         if overlap:
             raise ValueError(f"sequences {sorted(overlap)} are in both data.train and data.test")
@@ -47,12 +49,16 @@ class RenderBevParams(Section):
     min_range_m: float = Field(2.5, ge=0, description="no supervision nearer than this (m)")
     max_range_m: float = Field(80.0, gt=0, description="LiDAR supervision range (m)")
     max_gap_ms: float = Field(100.0, gt=0, description="an azimuth needs a LiDAR scan within this time (ms)")
-    time_quantum_us: int = Field(1000, ge=1, description="point/azimuth times rounded to this for pose lookup")
+    time_quantum_us: int = Field(
+        1000, ge=1, description="point/azimuth times rounded to this for pose lookup"
+    )
 
     @model_validator(mode="after")
     def _range_order(self) -> RenderBevParams:
         if self.min_range_m >= self.max_range_m:
-            raise ValueError(f"render_bev.min_range_m {self.min_range_m} must be below max_range_m {self.max_range_m}")
+            raise ValueError(
+                f"render_bev.min_range_m {self.min_range_m} must be below max_range_m {self.max_range_m}"
+            )
         return self
 
 
@@ -72,14 +78,18 @@ class TrainParams(Section):
     window_bins: int = Field(64, ge=8, description="range window (pooled bins); a multiple of 2**depth")
     focal_alpha: float = Field(0.25, le=1, description="focal loss positive-class weight (<0 disables)")
     focal_gamma: float = Field(2.0, ge=0, description="focal loss focusing exponent")
-    val_fraction: float = Field(0.15, ge=0, lt=1, description="last fraction of each training sequence held out")
+    val_fraction: float = Field(
+        0.15, ge=0, lt=1, description="last fraction of each training sequence held out"
+    )
     val_scans: int = Field(8, ge=1, description="validation scans evaluated per epoch (evenly spaced)")
     threads: int = Field(0, ge=0, description="torch threads per process; 0 = cores / processes")
 
     @model_validator(mode="after")
     def _window_fits(self) -> TrainParams:
         if self.window_bins % 2**self.depth:
-            raise ValueError(f"train.window_bins {self.window_bins} must be a multiple of 2**depth = {2**self.depth}")
+            raise ValueError(
+                f"train.window_bins {self.window_bins} must be a multiple of 2**depth = {2**self.depth}"
+            )
         return self
 
 
@@ -91,9 +101,13 @@ class SegmentRadarParams(Section):
     batch: int = Field(8, ge=1, description="windows per forward pass")
     threshold: float = Field(0.5, gt=0, lt=1, description="probability above which a bin has the class")
     variants: dict[str, list[str]] = Field(
-        default_factory=lambda: {"none_removed": ["vehicle", "vegetation", "building"],
-                                 "vehicle_removed": ["vegetation", "building"], "only_building": ["building"]},
-        description="masked radar image name -> classes whose bins are kept")
+        default_factory=lambda: {
+            "none_removed": ["vehicle", "vegetation", "building"],
+            "vehicle_removed": ["vegetation", "building"],
+            "only_building": ["building"],
+        },
+        description="masked radar image name -> classes whose bins are kept",
+    )
 
 
 class EvaluateSegmentationParams(Section):

@@ -24,6 +24,10 @@ def _root() -> None:
 # (subcommand, module under stages/) in pipeline order. A new stage is one line here.
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
+    ("render_bev", "render_bev"),
+    ("train", "train"),
+    ("segment_radar", "segment_radar"),
+    ("evaluate_segmentation", "evaluate_segmentation"),
 ]
 
 for _name, _module in STAGES:

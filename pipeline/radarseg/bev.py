@@ -59,13 +59,18 @@ class LabelledLidarScan:
     label: np.ndarray
 
     @classmethod
-    def from_raw(cls, t_us: int, points: np.ndarray, label: np.ndarray, keep: np.ndarray) -> LabelledLidarScan:
+    def from_raw(
+        cls, t_us: int, points: np.ndarray, label: np.ndarray, keep: np.ndarray
+    ) -> LabelledLidarScan:
         """From a raw [N, 6] ``.bin`` scan and its per-point ``label``/``keep`` (same order)."""
         sel = keep & (label >= 1) & (label <= len(CLASSES))
         p = points[sel]
-        return cls(t_us=int(t_us), xyz=p[:, :3].astype(np.float64),
-                   t_point_us=int(t_us) + np.round(p[:, 5].astype(np.float64) * 1e6).astype(np.int64),
-                   label=label[sel].astype(np.uint8))
+        return cls(
+            t_us=int(t_us),
+            xyz=p[:, :3].astype(np.float64),
+            t_point_us=int(t_us) + np.round(p[:, 5].astype(np.float64) * 1e6).astype(np.int64),
+            label=label[sel].astype(np.uint8),
+        )
 
 
 class PoseTrack:
@@ -126,9 +131,15 @@ def _transform(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3]
 
 
-def render_scan(scan: RadarScan, lidar_scans: list[LabelledLidarScan], radar_track: PoseTrack,
-                lidar_track: PoseTrack, grid: PolarGrid, *, max_gap_us: int = 100_000,
-                ) -> tuple[np.ndarray, np.ndarray]:
+def render_scan(
+    scan: RadarScan,
+    lidar_scans: list[LabelledLidarScan],
+    radar_track: PoseTrack,
+    lidar_track: PoseTrack,
+    grid: PolarGrid,
+    *,
+    max_gap_us: int = 100_000,
+) -> tuple[np.ndarray, np.ndarray]:
     """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
 
     ``lidar_scans`` are the candidate scans (any order); each azimuth uses the one nearest its time,
@@ -167,3 +178,58 @@ def render_scan(scan: RadarScan, lidar_scans: list[LabelledLidarScan], radar_tra
     ok = (src == nearest[a]) & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
     labels[cls[ok].astype(np.int64) - 1, a[ok], b[ok]] = 1
     return labels, mask
+
+
+class SequenceRenderer:
+    """Renders every radar scan of a sequence from its LiDAR scans and their refined labels.
+
+    ``labels_t_us`` [L] are the labelled LiDAR scan times; ``read_labels(j)`` returns the
+    (label, keep) arrays of labelled scan ``j`` in the ``.bin`` point order; ``read_lidar(t_us)``
+    the raw [N, 6] scan. LiDAR scans are cached while consecutive radar scans share them.
+    """
+
+    def __init__(
+        self,
+        grid: PolarGrid,
+        radar_track: PoseTrack,
+        lidar_track: PoseTrack,
+        labels_t_us: np.ndarray,
+        read_labels,
+        read_lidar,
+        *,
+        max_gap_us: int = 100_000,
+    ):
+        self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
+        self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
+        self.read_labels, self.read_lidar = read_labels, read_lidar
+        self.max_gap_us = int(max_gap_us)
+        self._cache: dict[int, LabelledLidarScan] = {}
+
+    def _lidar(self, j: int) -> LabelledLidarScan:
+        if j not in self._cache:
+            t = int(self.labels_t_us[j])
+            label, keep = self.read_labels(j)
+            self._cache[j] = LabelledLidarScan.from_raw(t, self.read_lidar(t), label, keep)
+        return self._cache[j]
+
+    def candidates(self, scan: RadarScan) -> list[int]:
+        """Labelled LiDAR scans within ``max_gap_us`` of any azimuth of ``scan``."""
+        lo = int(scan.azimuth_t_us.min()) - self.max_gap_us
+        hi = int(scan.azimuth_t_us.max()) + self.max_gap_us
+        i0, i1 = np.searchsorted(self.labels_t_us, [lo, hi + 1])
+        return list(range(int(i0), int(i1)))
+
+    def render(self, scan: RadarScan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(power [A, R'] uint8, labels [3, A, R'] uint8, mask [A, R'] uint8) of one radar scan."""
+        cand = self.candidates(scan)
+        for j in [j for j in self._cache if j not in cand]:
+            del self._cache[j]
+        labels, mask = render_scan(
+            scan,
+            [self._lidar(j) for j in cand],
+            self.radar_track,
+            self.lidar_track,
+            self.grid,
+            max_gap_us=self.max_gap_us,
+        )
+        return pool_power(scan.power, self.grid.range_pool), labels, mask

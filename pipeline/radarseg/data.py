@@ -29,11 +29,17 @@ def create_bev_arrays(group: zarr.Group, t_us: np.ndarray, num_azimuths: int, gr
         "labels": create_dense(group, "labels", (S, len(CLASSES), A, R), "uint8"),
         "mask": create_dense(group, "mask", (S, A, R), "uint8"),
     }
-    group.attrs.update({
-        "resolution_m": grid.resolution_m, "range_pool": grid.range_pool, "bin_size_m": grid.bin_size_m,
-        "num_bins_raw": grid.num_bins_raw, "min_range_m": grid.min_range_m, "max_range_m": grid.max_range_m,
-        "classes": list(CLASSES),
-    })
+    group.attrs.update(
+        {
+            "resolution_m": grid.resolution_m,
+            "range_pool": grid.range_pool,
+            "bin_size_m": grid.bin_size_m,
+            "num_bins_raw": grid.num_bins_raw,
+            "min_range_m": grid.min_range_m,
+            "max_range_m": grid.max_range_m,
+            "classes": list(CLASSES),
+        }
+    )
     return arrays
 
 
@@ -60,8 +66,11 @@ class BevStore:
         """(power, labels, mask) of scan(s) ``i``, cropped to the first ``max_bins`` range bins."""
         r = slice(0, max_bins)
         g = self.group
-        return (np.asarray(g["power"][i, :, r]), np.asarray(g["labels"][i, :, :, r]),
-                np.asarray(g["mask"][i, :, r]))
+        return (
+            np.asarray(g["power"][i, :, r]),
+            np.asarray(g["labels"][i, :, :, r]),
+            np.asarray(g["mask"][i, :, r]),
+        )
 
 
 def open_bev(path: str | Path) -> BevStore:
@@ -82,14 +91,25 @@ def open_bev(path: str | Path) -> BevStore:
     p = shapes["power"]
     expect = {"power": p, "labels": (p[0], len(CLASSES), *p[1:]) if len(p) == 3 else None, "mask": p}
     if len(p) != 3 or p[0] != S or shapes["labels"] != expect["labels"] or shapes["mask"] != p:
-        raise DataFormatError(path, f"mismatched shapes: t_us [{S}], " + ", ".join(
-            f"{k} {list(v)}" for k, v in shapes.items()) + "; expected power/mask [S, A, R'] and labels [S, 3, A, R']")
-    grid = PolarGrid(num_bins_raw=int(attrs["num_bins_raw"]), resolution_m=float(attrs["resolution_m"]),
-                     range_pool=int(attrs["range_pool"]), min_range_m=float(attrs.get("min_range_m", 0.0)),
-                     max_range_m=float(attrs["max_range_m"]))
+        raise DataFormatError(
+            path,
+            f"mismatched shapes: t_us [{S}], "
+            + ", ".join(f"{k} {list(v)}" for k, v in shapes.items())
+            + "; expected power/mask [S, A, R'] and labels [S, 3, A, R']",
+        )
+    grid = PolarGrid(
+        num_bins_raw=int(attrs["num_bins_raw"]),
+        resolution_m=float(attrs["resolution_m"]),
+        range_pool=int(attrs["range_pool"]),
+        min_range_m=float(attrs.get("min_range_m", 0.0)),
+        max_range_m=float(attrs["max_range_m"]),
+    )
     if grid.num_bins != p[2]:
-        raise DataFormatError(path, f"{p[2]} range bins but attrs say ceil({grid.num_bins_raw} / "
-                              f"{grid.range_pool}) = {grid.num_bins}")
+        raise DataFormatError(
+            path,
+            f"{p[2]} range bins but attrs say ceil({grid.num_bins_raw} / "
+            f"{grid.range_pool}) = {grid.num_bins}",
+        )
     return BevStore(path=path, group=g, grid=grid)
 
 
@@ -116,8 +136,11 @@ def load_sets(stores: list[BevStore], val_fraction: float) -> tuple[BevSet, BevS
     ref = stores[0]
     for s in stores[1:]:
         if s.grid != ref.grid or s.num_azimuths != ref.num_azimuths:
-            raise DataFormatError(s.path, f"grid {s.grid} / {s.num_azimuths} azimuths differs from {ref.path}'s "
-                                  f"{ref.grid} / {ref.num_azimuths}")
+            raise DataFormatError(
+                s.path,
+                f"grid {s.grid} / {s.num_azimuths} azimuths differs from {ref.path}'s "
+                f"{ref.grid} / {ref.num_azimuths}",
+            )
     sup = int(np.count_nonzero(ref.grid.range_m() < ref.grid.max_range_m))
     parts: dict[str, list] = {"train": [], "val": []}
     for s in stores:
@@ -133,8 +156,11 @@ def load_sets(stores: list[BevStore], val_fraction: float) -> tuple[BevSet, BevS
     def cat(items: list) -> BevSet:
         if not items:
             A = ref.num_azimuths
-            return BevSet(np.zeros((0, A, sup), np.uint8), np.zeros((0, 3, A, sup), np.uint8),
-                          np.zeros((0, A, sup), np.uint8))
+            return BevSet(
+                np.zeros((0, A, sup), np.uint8),
+                np.zeros((0, 3, A, sup), np.uint8),
+                np.zeros((0, A, sup), np.uint8),
+            )
         return BevSet(*(np.concatenate([it[k] for it in items]) for k in range(3)))
 
     return cat(parts["train"]), cat(parts["val"])

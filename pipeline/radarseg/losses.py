@@ -9,8 +9,9 @@ import torch
 from torch.nn import functional as F
 
 
-def focal_loss(logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, alpha: float = 0.25,
-               gamma: float = 2.0) -> torch.Tensor:
+def focal_loss(
+    logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, alpha: float = 0.25, gamma: float = 2.0
+) -> torch.Tensor:
     """Sigmoid focal loss (Lin et al.) averaged over supervised bins and classes.
 
     ``alpha < 0`` disables the class-balance weight; with ``gamma = 0`` it is binary cross-entropy.
@@ -26,7 +27,9 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *
     return (loss * m).sum() / m.sum().clamp(min=1.0)
 
 
-def dice_loss(logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, smooth: float = 1.0) -> torch.Tensor:
+def dice_loss(
+    logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, smooth: float = 1.0
+) -> torch.Tensor:
     """Soft Dice loss per class over the batch's supervised bins, averaged over classes."""
     target = target.float()
     m = mask.unsqueeze(1).float()
@@ -38,7 +41,8 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *,
     return (1 - (2 * inter + smooth) / (denom + smooth)).mean()
 
 
-def segmentation_loss(logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, alpha: float = 0.25,
-                      gamma: float = 2.0) -> torch.Tensor:
+def segmentation_loss(
+    logits: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, *, alpha: float = 0.25, gamma: float = 2.0
+) -> torch.Tensor:
     """The paper's loss: focal + dice with equal weights."""
     return focal_loss(logits, target, mask, alpha=alpha, gamma=gamma) + dice_loss(logits, target, mask)

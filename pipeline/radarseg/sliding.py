@@ -26,7 +26,9 @@ def blend_weight(window: int) -> np.ndarray:
     return (np.minimum(x + 1, window - x) / ((window + 1) // 2)).astype(np.float32)
 
 
-def predict_scan(model, power: np.ndarray, *, window: int, overlap: float = 0.5, batch: int = 8) -> np.ndarray:
+def predict_scan(
+    model, power: np.ndarray, *, window: int, overlap: float = 0.5, batch: int = 8
+) -> np.ndarray:
     """Per-class probabilities [C, A, R] float32 of one polar scan ``power`` [A, R] (0-255).
 
     ``model`` maps [B, 1, A', W] power to [B, C, A', W] logits, with A' and W multiples of
@@ -55,13 +57,13 @@ def predict_scan(model, power: np.ndarray, *, window: int, overlap: float = 0.5,
     with torch.inference_mode():
         xt = torch.from_numpy(x)
         for i in range(0, len(starts), batch):
-            chunk = starts[i: i + batch]
-            inp = torch.stack([xt[:, s: s + window] for s in chunk]).unsqueeze(1)  # [b, 1, A', W]
+            chunk = starts[i : i + batch]
+            inp = torch.stack([xt[:, s : s + window] for s in chunk]).unsqueeze(1)  # [b, 1, A', W]
             prob = torch.sigmoid(model(inp)).numpy()  # [b, C, A', W]
             if acc is None:
                 acc = np.zeros((prob.shape[1], x.shape[0], Rp), dtype=np.float32)
             for s, p in zip(chunk, prob, strict=True):
-                acc[:, :, s: s + window] += p * w
-                wsum[s: s + window] += w
+                acc[:, :, s : s + window] += p * w
+                wsum[s : s + window] += w
     model.train(was_training)
     return acc[:, :A, :R] / wsum[None, None, :R]

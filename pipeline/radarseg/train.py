@@ -45,11 +45,19 @@ class TrainConfig:
     val_scans: int = 8  # at most this many validation scans per epoch
 
 
-def draw_windows(rng: np.random.Generator, n_scans: int, num_azimuths: int, num_bins: int, window: int,
-                 batch: int) -> np.ndarray:
+def draw_windows(
+    rng: np.random.Generator, n_scans: int, num_azimuths: int, num_bins: int, window: int, batch: int
+) -> np.ndarray:
     """[batch, 4] int64: scan index, first range bin, azimuth roll, mirror flag (0/1)."""
-    return np.stack([rng.integers(0, n_scans, batch), rng.integers(0, max(num_bins - window, 0) + 1, batch),
-                     rng.integers(0, num_azimuths, batch), rng.integers(0, 2, batch)], axis=1)
+    return np.stack(
+        [
+            rng.integers(0, n_scans, batch),
+            rng.integers(0, max(num_bins - window, 0) + 1, batch),
+            rng.integers(0, num_azimuths, batch),
+            rng.integers(0, 2, batch),
+        ],
+        axis=1,
+    )
 
 
 def make_batch(data: BevSet, windows: np.ndarray, window: int):
@@ -103,9 +111,18 @@ def load_checkpoint(path: Path) -> dict:
         raise DataFormatError(path, f"not a readable checkpoint ({type(exc).__name__}: {exc})") from exc
 
 
-def train(spec: UNetSpec, cfg: TrainConfig, train_set: BevSet, val_set: BevSet, checkpoint_dir: Path, *,
-          fingerprint: str, on_epoch: Callable[[int, dict], None] | None = None, rank: int = 0,
-          world: int = 1) -> tuple[object, list[dict]]:
+def train(
+    spec: UNetSpec,
+    cfg: TrainConfig,
+    train_set: BevSet,
+    val_set: BevSet,
+    checkpoint_dir: Path,
+    *,
+    fingerprint: str,
+    on_epoch: Callable[[int, dict], None] | None = None,
+    rank: int = 0,
+    world: int = 1,
+) -> tuple[object, list[dict]]:
     """Train and return (model, history); history holds one dict of metrics per epoch.
 
     ``on_epoch(epoch, metrics)`` is called on rank 0 for every epoch, replayed ones included.
@@ -116,12 +133,16 @@ def train(spec: UNetSpec, cfg: TrainConfig, train_set: BevSet, val_set: BevSet, 
     from pipeline.radarseg.unet import RadarUNet
 
     if len(train_set) == 0:
-        raise RadsegError("training set is empty: no bev scans in the training sequences (check data.train and "
-                          "that render_bev wrote scans for them)")
+        raise RadsegError(
+            "training set is empty: no bev scans in the training sequences (check data.train and "
+            "that render_bev wrote scans for them)"
+        )
     if cfg.batch_size % world:
         raise RadsegError(f"train.batch_size {cfg.batch_size} is not divisible by the {world} processes")
     if cfg.window_bins % 2**spec.depth:
-        raise RadsegError(f"train.window_bins {cfg.window_bins} must be a multiple of 2**depth = {2**spec.depth}")
+        raise RadsegError(
+            f"train.window_bins {cfg.window_bins} must be a multiple of 2**depth = {2**spec.depth}"
+        )
     torch.manual_seed(cfg.seed)
     model = RadarUNet(spec)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=cfg.betas)
@@ -169,9 +190,17 @@ def train(spec: UNetSpec, cfg: TrainConfig, train_set: BevSet, val_set: BevSet, 
             iou = validate(model, val_set, cfg) if len(val_set) else np.full(len(CLASSES), np.nan)
             metrics.update({f"val_iou_{c}": float(v) for c, v in zip(spec.classes, iou, strict=True)})
             history.append(metrics)
-            save_checkpoint(ckpt, {"fingerprint": fingerprint, "model": model.state_dict(),
-                                   "optimizer": opt.state_dict(), "history": history, "spec": spec.to_dict(),
-                                   "config": asdict(cfg)})
+            save_checkpoint(
+                ckpt,
+                {
+                    "fingerprint": fingerprint,
+                    "model": model.state_dict(),
+                    "optimizer": opt.state_dict(),
+                    "history": history,
+                    "spec": spec.to_dict(),
+                    "config": asdict(cfg),
+                },
+            )
             log.info("epoch %d: %s", epoch, metrics)
             if on_epoch is not None:
                 on_epoch(epoch, metrics)
@@ -202,7 +231,9 @@ def load_model(path: str | Path, expected: UNetSpec | None = None):
     try:
         spec = UNetSpec.from_dict(payload["spec"])
     except (KeyError, TypeError, ValueError) as exc:
-        raise DataFormatError(path, f"checkpoint architecture spec is malformed: {payload['spec']!r}") from exc
+        raise DataFormatError(
+            path, f"checkpoint architecture spec is malformed: {payload['spec']!r}"
+        ) from exc
     if expected is not None and spec != expected:
         raise DataFormatError(path, f"checkpoint architecture {spec} differs from the expected {expected}")
     model = RadarUNet(spec)
@@ -210,7 +241,9 @@ def load_model(path: str | Path, expected: UNetSpec | None = None):
         model.load_state_dict(payload["model"], strict=True)
     except RuntimeError as exc:
         first = str(exc).splitlines()[0:3]
-        raise DataFormatError(path, "checkpoint weights were saved by another architecture than its spec "
-                              f"{spec} ({' '.join(first)})") from exc
+        raise DataFormatError(
+            path,
+            f"checkpoint weights were saved by another architecture than its spec {spec} ({' '.join(first)})",
+        ) from exc
     model.eval()
     return model, payload

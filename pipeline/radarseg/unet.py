@@ -50,8 +50,14 @@ class PolarConv(nn.Module):
 
 
 def _block(cin: int, cout: int) -> nn.Sequential:
-    return nn.Sequential(PolarConv(cin, cout), nn.BatchNorm2d(cout), nn.ReLU(inplace=True),
-                         PolarConv(cout, cout), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+    return nn.Sequential(
+        PolarConv(cin, cout),
+        nn.BatchNorm2d(cout),
+        nn.ReLU(inplace=True),
+        PolarConv(cout, cout),
+        nn.BatchNorm2d(cout),
+        nn.ReLU(inplace=True),
+    )
 
 
 class RadarUNet(nn.Module):

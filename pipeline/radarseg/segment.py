@@ -1,0 +1,63 @@
+"""One radar scan in, class probabilities and semantically masked radar images out."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.radarseg.bev import pool_power, unpool_range
+from pipeline.radarseg.sliding import predict_scan
+
+
+class RadarSegmenter:
+    """Sliding-window segmentation of raw polar scans, and the masked images per semantic variant.
+
+    ``variants`` maps a name to the classes whose bins are kept; a class the model was not
+    trained for is a ValueError.
+    """
+
+    def __init__(
+        self,
+        model,
+        *,
+        range_pool: int,
+        window_bins: int,
+        overlap: float = 0.25,
+        batch: int = 8,
+        threshold: float = 0.5,
+        variants: dict[str, list[str]] | None = None,
+    ):
+        self.model, self.range_pool, self.window, self.overlap = model, int(range_pool), window_bins, overlap
+        self.batch, self.threshold = batch, threshold
+        classes = list(model.spec.classes)
+        self.variants: dict[str, np.ndarray] = {}
+        for name, keep in (variants or {}).items():
+            unknown = [c for c in keep if c not in classes]
+            if unknown:
+                raise ValueError(
+                    f"variant {name!r} asks for class(es) {unknown} the model does not have "
+                    f"(it has {classes})"
+                )
+            self.variants[name] = np.array([classes.index(c) for c in keep], dtype=np.int64)
+        if window_bins % model.multiple:
+            raise ValueError(f"window_bins {window_bins} is not a multiple of the model's {model.multiple}")
+
+    def probabilities(self, power: np.ndarray) -> np.ndarray:
+        """[C, A, R'] float32 probabilities on the pooled grid of raw ``power`` [A, R] uint8."""
+        return predict_scan(
+            self.model,
+            pool_power(power, self.range_pool),
+            window=self.window,
+            overlap=self.overlap,
+            batch=self.batch,
+        )
+
+    def segment(self, power: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(prob [C, A, R'] uint8 = round(p * 255), {variant: masked power [A, R] uint8})."""
+        prob = self.probabilities(power)
+        prob_u8 = np.round(prob * 255.0).astype(np.uint8)
+        hit = unpool_range(prob >= self.threshold, self.range_pool, power.shape[1])  # [C, A, R] bool
+        images = {}
+        for name, idx in self.variants.items():
+            keep = hit[idx].any(axis=0)
+            images[name] = np.where(keep, power, 0).astype(np.uint8)
+        return prob_u8, images

@@ -1,0 +1,144 @@
+"""radseg train: the radar U-Net on the training sequences' bev.zarr stores -> data/models/unet/.
+
+Runs data-parallel under ``torchrun --nproc_per_node=N -m stages.train`` (gloo backend on CPU);
+rank 0 writes the checkpoint, the dvclive curves and the model. A rerun resumes from the last
+epoch checkpoint if it was written for the same configuration and data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+import shutil
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+
+log = logging.getLogger(__name__)
+
+
+@cli_errors
+def main(
+    params_path: Annotated[Path, typer.Option("--params", help="params file")] = DEFAULT_PARAMS,
+    out_dir: Annotated[Path, typer.Option(help="model folder (model.pt + config.json)")] = Path(
+        "data/models/unet"
+    ),
+    checkpoint_dir: Annotated[
+        Path, typer.Option(help="per-epoch checkpoints (kept between runs for resuming)")
+    ] = Path("data/models/unet_checkpoints"),
+    live_dir: Annotated[Path, typer.Option(help="dvclive folder: per-epoch metrics and plots")] = Path(
+        "data/live/train"
+    ),
+) -> None:
+    """Train the polar U-Net with focal + dice on random range windows inside LiDAR range."""
+    import torch
+    import torch.distributed as dist
+
+    from pipeline.atomic import atomic_path
+    from pipeline.errors import RadsegError
+    from pipeline.radarseg.data import load_sets, open_bev
+    from pipeline.radarseg.train import TrainConfig, save_model, train
+    from pipeline.radarseg.unet import UNetSpec
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    params = load_params(params_path)
+    p = params.train
+    if not params.data.train:
+        raise RadsegError(f"{params_path}: data.train is empty: no training sequences to train on")
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("gloo")
+    torch.set_num_threads(p.threads or max(1, (os.cpu_count() or 1) // world))
+
+    stores = [open_bev(Path(params.data.work_dir) / s / "bev.zarr") for s in params.data.train]
+    train_set, val_set = load_sets(stores, p.val_fraction)
+    spec = UNetSpec(width=p.width, depth=p.depth)
+    cfg = TrainConfig(
+        seed=p.seed,
+        lr=p.lr,
+        weight_decay=p.weight_decay,
+        betas=(p.beta1, p.beta2),
+        epochs=p.epochs,
+        steps_per_epoch=p.steps_per_epoch,
+        batch_size=p.batch_size,
+        window_bins=p.window_bins,
+        focal_alpha=p.focal_alpha,
+        focal_gamma=p.focal_gamma,
+        val_scans=p.val_scans,
+    )
+    data_id = [
+        {"sequence": s, "t_us_sum": int(st.t_us.sum()), "scans": len(st), "attrs": dict(st.group.attrs)}
+        for s, st in zip(params.data.train, stores, strict=True)
+    ]
+    ident = {"train": p.model_dump(exclude={"threads"}), "data": data_id, "world": world}
+    fingerprint = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()
+
+    live = None
+    if rank == 0:
+        from dvclive import Live
+
+        shutil.rmtree(live_dir, ignore_errors=True)  # replayed from the checkpoint history on resume
+        live = Live(dir=str(live_dir), save_dvc_exp=False, dvcyaml=None, report=None)
+
+    def on_epoch(epoch: int, m: dict) -> None:
+        live.log_metric("train/loss", m["loss"])
+        for c in spec.classes:
+            v = m.get(f"val_iou_{c}", float("nan"))
+            live.log_metric(f"val/iou_{c}", 0.0 if math.isnan(v) else v)
+        live.next_step()
+
+    t0 = time.perf_counter()
+    model, history = train(
+        spec,
+        cfg,
+        train_set,
+        val_set,
+        checkpoint_dir,
+        fingerprint=fingerprint,
+        on_epoch=on_epoch if live else None,
+        rank=rank,
+        world=world,
+    )
+    if rank == 0:
+        train_time = time.perf_counter() - t0
+        g = stores[0].grid
+        with atomic_path(out_dir, is_dir=True) as tmp:
+            save_model(
+                tmp / "model.pt",
+                model,
+                spec,
+                {
+                    "range_pool": g.range_pool,
+                    "resolution_m": g.resolution_m,
+                    "max_range_m": g.max_range_m,
+                    "window_bins": p.window_bins,
+                    "history": history,
+                    "fingerprint": fingerprint,
+                },
+            )
+        save_resolved(out_dir, data=params.data, train=p)
+        live.log_metric("train_time_s", round(train_time, 1), plot=False)
+        live.end()
+        log.info(
+            "trained %d epochs (%d scans, %d validation) in %.1f s on %d process(es)",
+            len(history),
+            len(train_set),
+            len(val_set),
+            train_time,
+            world,
+        )
+    if world > 1:
+        dist.barrier()
+        dist.destroy_process_group()
+
+
+if __name__ == "__main__":
+    typer.run(main)
