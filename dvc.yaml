@@ -1,2 +1,91 @@
 # radseg pipeline. Each stage is one `radseg <stage>` CLI; `dvc repro` runs what changed.
-stages: {}
+stages:
+  render_bev:
+    foreach: ${data.sequences}
+    do:
+      cmd: python -m stages.render_bev --sequence ${item}
+      deps:
+        - stages/render_bev.py
+        - pipeline/radarseg/bev.py
+        - pipeline/radarseg/se3.py
+        - pipeline/radarseg/data.py
+        - data/raw/${item}
+        - data/work/${item}/labels.zarr
+      params:
+        - data.raw_dir
+        - data.work_dir
+        - data.dataset
+        - render_bev.range_pool
+        - render_bev.min_range_m
+        - render_bev.max_range_m
+        - render_bev.max_gap_ms
+        - render_bev.time_quantum_us
+      outs:
+        - data/work/${item}/bev.zarr
+  train:
+    cmd: python -m stages.train
+    deps:
+      - stages/train.py
+      - pipeline/radarseg/train.py
+      - pipeline/radarseg/unet.py
+      - pipeline/radarseg/losses.py
+      - pipeline/radarseg/sliding.py
+      - pipeline/radarseg/data.py
+      - data/work
+    params:
+      - data.train
+      - train
+    outs:
+      - data/models/unet
+      - data/models/unet_checkpoints:
+          persist: true
+          cache: false
+      - data/live/train/plots:
+          cache: false
+    metrics:
+      - data/live/train/metrics.json:
+          cache: false
+  segment_radar:
+    foreach: ${data.sequences}
+    do:
+      cmd: python -m stages.segment_radar --sequence ${item}
+      deps:
+        - stages/segment_radar.py
+        - pipeline/radarseg/segment.py
+        - pipeline/radarseg/sliding.py
+        - data/raw/${item}/radar
+        - data/models/unet
+      params:
+        - segment_radar
+      outs:
+        - data/work/${item}/radar_seg.zarr
+  evaluate_segmentation:
+    cmd: python -m stages.evaluate_segmentation
+    deps:
+      - stages/evaluate_segmentation.py
+      - pipeline/radarseg/evaluate.py
+      - pipeline/radarseg/metrics.py
+      - data/work
+      - data/raw
+    params:
+      - data.test
+      - segment_radar.threshold
+      - evaluate_segmentation
+    outs:
+      - data/reports/segmentation
+    metrics:
+      - data/metrics/segmentation.json:
+          cache: false
+      - data/metrics/segmentation_per_sequence.json:
+          cache: false
+plots:
+  - Training loss:
+      x: step
+      y:
+        data/live/train/plots/metrics/train/loss.tsv: loss
+  - Validation IoU:
+      x: step
+      y:
+        data/live/train/plots/metrics/val/iou_vehicle.tsv: iou_vehicle
+        data/live/train/plots/metrics/val/iou_vegetation.tsv: iou_vegetation
+        data/live/train/plots/metrics/val/iou_building.tsv: iou_building
