@@ -31,7 +31,8 @@ stages:
       - pipeline/radarseg/losses.py
       - pipeline/radarseg/sliding.py
       - pipeline/radarseg/data.py
-      - data/work
+      # one line per data.train sequence: data/work/<seq>/bev.zarr (a bare data/work would make a cycle
+      # with segment_radar's outputs); fill in when the sequence names are fixed
     params:
       - data.train
       - train

@@ -78,7 +78,7 @@ def main(
         {"sequence": s, "t_us_sum": int(st.t_us.sum()), "scans": len(st), "attrs": dict(st.group.attrs)}
         for s, st in zip(params.data.train, stores, strict=True)
     ]
-    ident = {"train": p.model_dump(exclude={"threads"}), "data": data_id, "world": world}
+    ident = {"train": p.model_dump(exclude={"threads", "epochs"}), "data": data_id, "world": world}
     fingerprint = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()
 
     live = None

@@ -1,0 +1,164 @@
+"""Radar segmentation: SE(3) interpolation, BEV rendering, losses/IoU references, the four stages end to end,
+resume, DDP and bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from scipy.spatial.transform import Rotation, Slerp
+from sklearn.metrics import jaccard_score
+
+from pipeline.errors import DataFormatError, RadsegError
+from pipeline.radarseg.losses import dice_loss, focal_loss
+from pipeline.radarseg.metrics import iou_per_class
+from pipeline.radarseg.se3 import interpolate_poses, se3_exp, se3_log
+from tests.radarseg_world import write_world
+
+ROOT = Path(__file__).resolve().parents[1]
+PY = sys.executable
+
+
+def test_se3_interpolation_matches_slerp_and_roundtrips():
+    rng = np.random.default_rng(0)
+    xi = rng.normal(size=(5, 6))
+    assert np.allclose(se3_log(se3_exp(xi)), xi, atol=1e-9)
+    T = se3_exp(rng.normal(size=(2, 6)))
+    q = interpolate_poses(np.array([0, 250, 1000]), np.array([0, 1000]), T)
+    assert np.allclose(q[0], T[0]) and np.allclose(q[2], T[1])
+    ref = Slerp([0, 1], Rotation.from_matrix(T[:, :3, :3]))([0.25]).as_matrix()[0]
+    assert np.allclose(q[1][:3, :3], ref, atol=1e-9)
+
+
+def test_losses_and_iou_against_references():
+    g = torch.Generator().manual_seed(0)
+    logits = torch.randn(2, 3, 8, 16, generator=g)
+    target = (torch.rand(2, 3, 8, 16, generator=g) > 0.7).float()
+    mask = torch.ones(2, 8, 16)
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, target)
+    assert torch.allclose(focal_loss(logits, target, mask, alpha=-1, gamma=0.0), bce)
+    assert float(dice_loss(logits * 100, target, mask)) < 0.05 + float(dice_loss(-logits, target, mask))
+    pred = logits.numpy() > 0
+    ious = iou_per_class(pred[0], target.numpy()[0].astype(bool))
+    for c in range(3):
+        assert ious[c] == pytest.approx(jaccard_score(target.numpy()[0, c].ravel(), pred[0, c].ravel()))
+    assert np.isnan(iou_per_class(pred[:1, :1], np.zeros((1, 1, 8, 16), bool), class_axis=1)[0])
+
+
+def _run(args, cwd, env_extra=None):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.update(env_extra or {})
+    return subprocess.run([PY, "-m", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    d = tmp_path_factory.mktemp("proj")
+    for s in ("seqA", "seqB"):
+        write_world(d / "data/raw" / s, d / "data/work" / s, radar_scans=4, seed=hash(s) % 100)
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    params["data"].update(sequences=["seqA", "seqB"], train=["seqA"], test=["seqB"])
+    params["render_bev"].update(range_pool=2, max_range_m=25.0)
+    params["train"].update(epochs=2, steps_per_epoch=2, batch_size=4, window_bins=32, val_scans=1, width=4)
+    params["segment_radar"].update(window_bins=64)
+    (d / "params.yaml").write_text(yaml.safe_dump(params))
+    for s in ("seqA", "seqB"):
+        r = _run(["stages.render_bev", "--sequence", s], d)
+        assert r.returncode == 0, r.stderr
+    return d
+
+
+def test_render_bev_agrees_with_ground_truth(project):
+    from PIL import Image
+
+    from pipeline.radarseg.data import open_bev
+
+    bev = open_bev(project / "data/work/seqA/bev.zarr")
+    hits = total = 0
+    for i, t in enumerate(bev.t_us):
+        _, labels, mask = bev.read(i)
+        gt = np.asarray(Image.open(project / f"data/raw/seqA/groundtruth/radar/{t}.png"))
+        gt = np.pad(gt, ((0, 0), (0, (-gt.shape[1]) % 2))).reshape(gt.shape[0], -1, 2)
+        for c in range(3):  # a labelled bin must touch the object (+-1 azimuth, pooled range bin)
+            near = np.zeros(labels.shape[1:], bool)
+            for da in (-1, 0, 1):
+                near |= np.roll((gt & (1 << c)).any(-1), da, 0)
+            hits += np.count_nonzero(labels[c].astype(bool) & near & mask.astype(bool))
+            total += np.count_nonzero(labels[c].astype(bool) & mask.astype(bool))
+    assert total > 100 and hits / total > 0.9, (hits, total)
+
+
+def test_train_resume_segment_evaluate(project):
+    r = _run(["stages.train"], project)
+    assert r.returncode == 0, r.stderr
+    full = torch.load(project / "data/models/unet/model.pt", weights_only=False)
+    assert len(full["history"]) == 2
+    # resume: one epoch, then extend to two; must equal the uninterrupted run
+    import shutil
+
+    shutil.rmtree(project / "data/models")
+    p = yaml.safe_load((project / "params.yaml").read_text())
+    p["train"]["epochs"] = 1
+    (project / "p1.yaml").write_text(yaml.safe_dump(p))
+    assert _run(["stages.train", "--params", "p1.yaml"], project).returncode == 0
+    r = _run(["stages.train"], project)
+    assert r.returncode == 0 and "resuming" in r.stderr, r.stderr
+    resumed = torch.load(project / "data/models/unet/model.pt", weights_only=False)
+    for k, v in full["model"].items():
+        assert torch.allclose(v.float(), resumed["model"][k].float()), k
+    assert (project / "data/live/train/plots/metrics/train/loss.tsv").read_text().count("\n") == 3
+    for s in ("seqA", "seqB"):
+        r = _run(["stages.segment_radar", "--sequence", s], project)
+        assert r.returncode == 0, r.stderr
+    import zarr
+
+    z = zarr.open_group(str(project / "data/work/seqB/radar_seg.zarr"), mode="r")
+    assert z["prob"].shape == (4, 3, 64, 320) and z["masked/only_building"].shape == (4, 64, 640)
+    r = _run(["stages.evaluate_segmentation"], project)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((project / "data/metrics/segmentation.json").read_text())
+    assert {"lidar_iou_building", "gt_inside_iou_building", "gt_beyond_iou_building"} <= set(m)
+    assert len(list((project / "data/reports/segmentation").glob("*.png"))) == 3
+
+
+def test_ddp_two_processes(project, tmp_path):
+    r = subprocess.run([PY, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29561", "-m",
+                        "stages.train", "--out-dir", str(tmp_path / "m"), "--checkpoint-dir", str(tmp_path / "c"),
+                        "--live-dir", str(tmp_path / "l")], cwd=project, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = torch.load(tmp_path / "m/model.pt", weights_only=False)
+    assert len(out["history"]) == 2 and np.isfinite(out["history"][-1]["loss"])
+
+
+def test_bad_inputs(project, tmp_path):
+    import zarr
+
+    from pipeline.radarseg.data import BevSet, open_bev
+    from pipeline.radarseg.segment import RadarSegmenter
+    from pipeline.radarseg.train import TrainConfig, load_model, save_model, train
+    from pipeline.radarseg.unet import RadarUNet, UNetSpec
+
+    g = zarr.open_group(str(tmp_path / "bad.zarr"), mode="w")
+    g.create_array("t_us", data=np.arange(2))
+    for k, shp in (("power", (2, 8, 16)), ("labels", (2, 3, 8, 15)), ("mask", (2, 8, 16))):
+        g.create_array(k, shape=shp, dtype="uint8")
+    g.attrs.update(dict(open_bev(project / "data/work/seqA/bev.zarr").group.attrs))
+    with pytest.raises(DataFormatError, match="mismatched shapes"):
+        open_bev(tmp_path / "bad.zarr")
+    m = RadarUNet(UNetSpec(width=4, depth=2))
+    save_model(tmp_path / "m.pt", m, UNetSpec(width=8, depth=2), {})
+    with pytest.raises(DataFormatError, match="another architecture"):
+        load_model(tmp_path / "m.pt")
+    with pytest.raises(ValueError, match="does not have"):
+        RadarSegmenter(m, range_pool=1, window_bins=16, variants={"x": ["pedestrian"]})
+    empty = BevSet(np.zeros((0, 8, 16), np.uint8), np.zeros((0, 3, 8, 16), np.uint8), np.zeros((0, 8, 16), np.uint8))
+    with pytest.raises(RadsegError, match="training set is empty"):
+        train(UNetSpec(4, 2), TrainConfig(), empty, empty, tmp_path, fingerprint="x")
