@@ -28,6 +28,10 @@ STAGES: list[tuple[str, str]] = [
     ("label_lidar", "label_lidar"),
     ("refine_labels", "refine_labels"),
     ("evaluate_labels", "evaluate_labels"),
+    ("render_bev", "render_bev"),
+    ("train", "train"),
+    ("segment_radar", "segment_radar"),
+    ("evaluate_segmentation", "evaluate_segmentation"),
 ]
 
 for _name, _module in STAGES:
