@@ -16,7 +16,7 @@ stages:
         - data.dataset
         - segment_ground
       outs:
-        - ${data.work_dir}/${item}/ground.zarr
+        - ${data.work_dir}/ground/${item}.zarr
 
   label_lidar:
     foreach: ${data.sequences}
@@ -29,14 +29,14 @@ stages:
         - pipeline/lidar/taxonomy.py
         - pipeline/io/semantickitti.py
         - ${data.raw_dir}/${item}
-        - ${data.work_dir}/${item}/ground.zarr
+        - ${data.work_dir}/ground/${item}.zarr
       params:
         - data.raw_dir
         - data.work_dir
         - data.dataset
         - label_lidar
       outs:
-        - ${data.work_dir}/${item}/labels_raw.zarr
+        - ${data.work_dir}/labels_raw/${item}.zarr
 
   refine_labels:
     foreach: ${data.sequences}
@@ -46,15 +46,15 @@ stages:
         - stages/refine_labels.py
         - pipeline/lidar/refine.py
         - ${data.raw_dir}/${item}/lidar
-        - ${data.work_dir}/${item}/ground.zarr
-        - ${data.work_dir}/${item}/labels_raw.zarr
+        - ${data.work_dir}/ground/${item}.zarr
+        - ${data.work_dir}/labels_raw/${item}.zarr
       params:
         - data.raw_dir
         - data.work_dir
         - data.dataset
         - refine_labels
       outs:
-        - ${data.work_dir}/${item}/labels.zarr
+        - ${data.work_dir}/labels/${item}.zarr
 
   evaluate_labels:
     cmd: python -m stages.evaluate_labels
@@ -65,7 +65,9 @@ stages:
       - pipeline/lidar/segmenters
       - pipeline/lidar/refine.py
       - ${data.raw_dir}
-      - ${data.work_dir}
+      - ${data.work_dir}/ground
+      - ${data.work_dir}/labels_raw
+      - ${data.work_dir}/labels
     params:
       - data
       - label_lidar
@@ -87,7 +89,7 @@ stages:
         - pipeline/radarseg/se3.py
         - pipeline/radarseg/data.py
         - data/raw/${item}
-        - data/work/${item}/labels.zarr
+        - ${data.work_dir}/labels/${item}.zarr
       params:
         - data.raw_dir
         - data.work_dir
@@ -98,7 +100,7 @@ stages:
         - render_bev.max_gap_ms
         - render_bev.time_quantum_us
       outs:
-        - data/work/${item}/bev.zarr
+        - ${data.work_dir}/bev/${item}.zarr
   train:
     cmd: python -m stages.train
     deps:
@@ -108,8 +110,7 @@ stages:
       - pipeline/radarseg/losses.py
       - pipeline/radarseg/sliding.py
       - pipeline/radarseg/data.py
-      # one line per data.train sequence: data/work/<seq>/bev.zarr (a bare data/work would make a cycle
-      # with segment_radar's outputs); fill in when the sequence names are fixed
+      - ${data.work_dir}/bev      # every sequence's BEV store; train reads those in data.train
     params:
       - data.train
       - train
@@ -136,15 +137,16 @@ stages:
       params:
         - segment_radar
       outs:
-        - data/work/${item}/radar_seg.zarr
+        - ${data.work_dir}/radar_seg/${item}.zarr
   evaluate_segmentation:
     cmd: python -m stages.evaluate_segmentation
     deps:
       - stages/evaluate_segmentation.py
       - pipeline/radarseg/evaluate.py
       - pipeline/radarseg/metrics.py
-      - data/work
-      - data/raw
+      - ${data.work_dir}/bev
+      - ${data.work_dir}/radar_seg
+      - ${data.raw_dir}
     params:
       - data.test
       - segment_radar.threshold

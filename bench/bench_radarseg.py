@@ -28,7 +28,7 @@ def main() -> None:
     torch.set_num_threads(2)
     p = Params()
     with tempfile.TemporaryDirectory() as d:
-        root, lab_path = write_world(Path(d) / "raw", Path(d) / "work", radar_scans=8, azimuths=400, bins=3360)
+        root, lab_path = write_world(Path(d) / "raw", Path(d) / "work" / "labels.zarr", radar_scans=8, azimuths=400, bins=3360)
         seq = open_sequence(root)
         lab = open_store(lab_path)
         lab_t = np.asarray(lab["t_us"][:])

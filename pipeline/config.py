@@ -6,6 +6,8 @@ Add a stage's section as a ``Section`` subclass and a field of ``Params``.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
@@ -24,6 +26,14 @@ class DataParams(Section):
     sequences: list[str] = Field(default_factory=list, description="every sequence the pipeline runs on")
     train: list[str] = Field(default_factory=list, description="training split (subset of sequences)")
     test: list[str] = Field(default_factory=list, description="test split (subset of sequences)")
+
+    def store(self, artifact: str, sequence: str) -> Path:
+        """Path of a per-sequence zarr store: ``<work_dir>/<artifact>/<sequence>.zarr``.
+
+        One folder per artifact, so a stage can depend on all of an artifact (``data/work/bev``)
+        without depending on what later stages write.
+        """
+        return Path(self.work_dir) / artifact / f"{sequence}.zarr"
 
     @model_validator(mode="after")
     def _splits_are_subsets(self) -> DataParams:

@@ -43,7 +43,6 @@ def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PAR
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
     p = load_params(params)
     cfg = p.evaluate_labels
-    work = Path(p.data.work_dir)
     gt_lut = class_lut("semantickitti", p.label_lidar.class_map.semantickitti)
     rcfg = refine_config(p.refine_labels)
     others = {}
@@ -58,9 +57,9 @@ def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PAR
         tmp_reports.mkdir(parents=True, exist_ok=True)
         for sequence in p.data.sequences:
             seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
-            t_us, finite, ground, fov = open_ground(work, sequence, seq.lidar_times_us)
-            raw = Ragged(open_store(work / sequence / "labels_raw.zarr"), "label")
-            ref_store = open_store(work / sequence / "labels.zarr")
+            t_us, finite, ground, fov = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
+            raw = Ragged(open_store(p.data.store("labels_raw", sequence)), "label")
+            ref_store = open_store(p.data.store("labels", sequence))
             refined, keep = Ragged(ref_store, "label"), Ragged(ref_store, "keep")
             gt_dir = seq.root / cfg.groundtruth_dir
             has_gt = gt_dir.is_dir()

@@ -54,9 +54,8 @@ def main(
     clear, weather = SequenceEvaluation(), SequenceEvaluation()
     pictures: dict[str, np.ndarray] = {}
     for s in params.data.test:
-        work = Path(params.data.work_dir) / s
-        bev = open_bev(work / "bev.zarr")
-        seg_path = work / "radar_seg.zarr"
+        bev = open_bev(params.data.store("bev", s))
+        seg_path = params.data.store("radar_seg", s)
         seg = open_store(seg_path)
         if not np.array_equal(np.asarray(seg["t_us"][:]), bev.t_us):
             raise DataFormatError(seg_path, f"scan times differ from {bev.path} (rerun segment_radar)")

@@ -1,6 +1,6 @@
 """radseg label-lidar: per-point source-taxonomy ids from the chosen segmenter, mapped to the four classes.
 
-Writes ``<work_dir>/<sequence>/labels_raw.zarr``: ``t_us`` [L] int64, ragged ``source_id`` (int32)
+Writes ``<work_dir>/labels_raw/<sequence>.zarr``: ``t_us`` [L] int64, ragged ``source_id`` (int32)
 and ``label`` (uint8: 0 noise, 1 vehicle, 2 vegetation, 3 building), in the raw ``.bin`` point order.
 """
 
@@ -17,14 +17,13 @@ from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
 log = logging.getLogger("radseg.label_lidar")
 
 
-def open_ground(work_dir: Path, sequence: str, lidar_times_us):
+def open_ground(path: Path, lidar_times_us):
     """(t_us, finite, ground, in_radar_fov) of ``ground.zarr``, checked against the sequence's lidar times."""
     import numpy as np
 
     from pipeline.errors import DataFormatError
     from pipeline.store import Ragged, open_store
 
-    path = work_dir / sequence / "ground.zarr"
     g = open_store(path)
     t_us = np.asarray(g["t_us"][:], dtype=np.int64)
     if not np.array_equal(t_us, np.asarray(lidar_times_us)):
@@ -51,7 +50,7 @@ def main(
     p = load_params(params)
     cfg = p.label_lidar
     seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
-    t_us, finite, ground, _ = open_ground(Path(p.data.work_dir), sequence, seq.lidar_times_us)
+    t_us, finite, ground, _ = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
     seg = get_segmenter(cfg.segmenter, getattr(cfg, cfg.segmenter, None))
     lut = class_lut(seg.taxonomy, getattr(cfg.class_map, seg.taxonomy))
     source, labels = [], []
@@ -67,7 +66,7 @@ def main(
     counts = np.bincount(np.concatenate(labels), minlength=4) if labels else np.zeros(4, int)
     log.info("%s: %d scans labelled by %s; class counts noise/vehicle/vegetation/building = %s",
              sequence, len(labels), cfg.segmenter, counts.tolist())
-    out = Path(p.data.work_dir) / sequence / "labels_raw.zarr"
+    out = p.data.store("labels_raw", sequence)
     with atomic_store(out) as g:
         write_dense(g, "t_us", t_us)
         write_ragged(g, "source_id", source)

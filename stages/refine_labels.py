@@ -1,6 +1,6 @@
 """radseg refine-labels: the paper's Algorithm 1 on every scan's raw labels.
 
-Writes ``<work_dir>/<sequence>/labels.zarr``: ``t_us`` [L] int64, ragged ``label`` (uint8, 4-class)
+Writes ``<work_dir>/labels/<sequence>.zarr``: ``t_us`` [L] int64, ragged ``label`` (uint8, 4-class)
 and ``keep`` (bool = finite & ~ground & in_radar_fov), in the raw ``.bin`` point order.
 """
 
@@ -46,10 +46,9 @@ def main(
     p = load_params(params)
     cfg = p.refine_labels
     rcfg = refine_config(cfg)
-    work = Path(p.data.work_dir)
     seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
-    t_us, finite, ground, fov = open_ground(work, sequence, seq.lidar_times_us)
-    raw_path = work / sequence / "labels_raw.zarr"
+    t_us, finite, ground, fov = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
+    raw_path = p.data.store("labels_raw", sequence)
     raw_store = open_store(raw_path)
     if not np.array_equal(np.asarray(raw_store["t_us"][:]), t_us):
         raise DataFormatError(raw_path, "scan times differ from ground.zarr; rerun label_lidar")
@@ -68,7 +67,7 @@ def main(
     log.info("%s: %d scans; %d boxes turned %d points into vegetation; %d of %d tested vegetation "
              "neighbourhoods were lines/planes, %d points turned building", sequence, len(labels), total.boxes,
              total.to_vegetation, total.structured, total.tested, total.to_building)
-    out = work / sequence / "labels.zarr"
+    out = p.data.store("labels", sequence)
     with atomic_store(out) as g:
         write_dense(g, "t_us", t_us)
         write_ragged(g, "label", labels)

@@ -31,8 +31,7 @@ def main(
     params = load_params(params_path)
     cfg = params.render_bev
     seq = open_sequence(Path(params.data.raw_dir) / sequence, params.data.dataset)
-    work = Path(params.data.work_dir) / sequence
-    labels_path = work / "labels.zarr"
+    labels_path = params.data.store("labels", sequence)
     lab = open_store(labels_path)
     if "t_us" not in lab:
         raise DataFormatError(labels_path, "labels store has no t_us array (written by refine_labels)")
@@ -90,7 +89,7 @@ def main(
     )
     t_us = seq.radar_times_us
     unsupervised = 0
-    out = work / "bev.zarr"
+    out = params.data.store("bev", sequence)
     with atomic_store(out) as g:
         arr = create_bev_arrays(g, t_us, first.num_azimuths, grid)
         for i in tqdm(range(len(t_us)), desc=f"render_bev {sequence}", unit="scan"):

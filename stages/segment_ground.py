@@ -1,6 +1,6 @@
 """radseg segment-ground: Patchwork++ ground flags and the radar-FOV filter for every lidar scan of a sequence.
 
-Writes ``<work_dir>/<sequence>/ground.zarr``: ``t_us`` [L] int64 and ragged per-scan bool arrays
+Writes ``<work_dir>/ground/<sequence>.zarr``: ``t_us`` [L] int64 and ragged per-scan bool arrays
 ``finite``, ``ground``, ``in_radar_fov`` aligned with the raw ``.bin`` point order.
 """
 
@@ -57,7 +57,7 @@ def main(
     log.info("%s: %d scans, %d points, %d non-finite points dropped, %.1f %% ground, %.1f %% in radar FOV "
              "(+-%.1f deg, %.1f m)", sequence, len(finite), total, dropped, 100 * sum(g.sum() for g in ground) / max(total, 1),
              100 * sum(f.sum() for f in fov) / max(total, 1), cfg.fov.half_vfov_deg, max_range_m)
-    out = Path(p.data.work_dir) / sequence / "ground.zarr"
+    out = p.data.store("ground", sequence)
     with atomic_store(out) as g:
         write_dense(g, "t_us", np.asarray(seq.lidar_times_us, dtype=np.int64))
         write_ragged(g, "finite", finite)

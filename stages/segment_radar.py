@@ -51,7 +51,7 @@ def main(
     first = seq.radar(0)
     A, R = first.power.shape
     Rp = -(-R // seg.range_pool)
-    out = Path(params.data.work_dir) / sequence / "radar_seg.zarr"
+    out = params.data.store("radar_seg", sequence)
     with atomic_store(out) as g:
         g.create_array("t_us", data=np.asarray(t_us, dtype=np.int64), chunks=(len(t_us),))
         prob_arr = create_dense(g, "prob", (len(t_us), len(model.spec.classes), A, Rp), "uint8")

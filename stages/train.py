@@ -58,7 +58,7 @@ def main(
         dist.init_process_group("gloo")
     torch.set_num_threads(p.threads or max(1, (os.cpu_count() or 1) // world))
 
-    stores = [open_bev(Path(params.data.work_dir) / s / "bev.zarr") for s in params.data.train]
+    stores = [open_bev(params.data.store("bev", s)) for s in params.data.train]
     train_set, val_set = load_sets(stores, p.val_fraction)
     spec = UNetSpec(width=p.width, depth=p.depth)
     cfg = TrainConfig(

@@ -72,9 +72,9 @@ def outline_points(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(pts), np.concatenate(cls)
 
 
-def write_world(root: Path, work: Path, radar_scans: int = 4, azimuths: int = 64, bins: int = 640,
+def write_world(root: Path, labels_path: Path, radar_scans: int = 4, azimuths: int = 64, bins: int = 640,
                 seed: int = 0) -> tuple[Path, Path]:
-    """Write ``root`` (Boreas layout, with groundtruth/radar) and ``work/labels.zarr``; returns both."""
+    """Write ``root`` (Boreas layout, with groundtruth/radar) and the ``labels_path`` zarr store; returns both."""
     rng = np.random.default_rng(seed)
     radar_t = T0 + 125_000 + np.arange(radar_scans) * 250_000
     lidar_t = T0 + np.arange(radar_scans * 5 // 2 + 3) * 100_000
@@ -120,8 +120,8 @@ def write_world(root: Path, work: Path, radar_scans: int = 4, azimuths: int = 64
             rpy_rad=np.stack([roll, pitch, head], 1), angvel_sensor_rps=np.zeros((len(times), 3))))
     write_calib(root / "calib" / "T_radar_lidar.txt", T_RADAR_LIDAR)
     write_calib(root / "calib" / "T_applanix_lidar.txt", np.eye(4))
-    with atomic_store(work / "labels.zarr") as g:
+    with atomic_store(labels_path) as g:
         g.create_array("t_us", data=lidar_t.astype(np.int64), chunks=(len(lidar_t),))
         write_ragged(g, "label", labels)
         write_ragged(g, "keep", keeps)
-    return root, work / "labels.zarr"
+    return root, labels_path

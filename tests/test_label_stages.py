@@ -43,25 +43,25 @@ def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
         code, out = run("segment_ground", "--sequence", "seq-a")
     assert code == 0, out
     assert "40 non-finite points dropped" in caplog.text
-    g = open_store("data/work/seq-a/ground.zarr")
+    g = open_store("data/work/ground/seq-a.zarr")
     assert g["t_us"][:].tolist() == times
     finite, ground, fov = (Ragged(g, k) for k in ("finite", "ground", "in_radar_fov"))
     assert len(finite[1]) == 0 and len(ground[1]) == 0  # empty scan passes as empty
     assert ground[2].mean() > 0.95  # the flat scan is ground
     assert finite[3].sum() == 360 and not ground[3][~finite[3]].any() and not fov[3][~finite[3]].any()
-    assert (Path("data/work/seq-a/ground.zarr/config.json")).is_file()
+    assert (Path("data/work/ground/seq-a.zarr/config.json")).is_file()
     assert np.isclose(g.attrs["radar_max_range_m"], 2000 * 0.0596)  # max_range_m: null -> the radar's range
 
     code, out = run("label_lidar", "--sequence", "seq-a")
     assert code == 0, out
-    raw = open_store("data/work/seq-a/labels_raw.zarr")
+    raw = open_store("data/work/labels_raw/seq-a.zarr")
     src, lab = Ragged(raw, "source_id"), Ragged(raw, "label")
     assert src.values.dtype == np.int32 and lab.values.dtype == np.uint8
     assert [len(lab[i]) for i in range(5)] == [len(finite[i]) for i in range(5)]
 
     code, out = run("refine_labels", "--sequence", "seq-a")
     assert code == 0, out
-    ref = open_store("data/work/seq-a/labels.zarr")
+    ref = open_store("data/work/labels/seq-a.zarr")
     keep, refined = Ragged(ref, "keep"), Ragged(ref, "label")
     for i in range(5):
         assert np.array_equal(keep[i], finite[i] & ~ground[i] & fov[i])
@@ -86,7 +86,7 @@ def test_wrong_length_truth_and_unknown_segmenter_fail_clearly(tmp_path, monkeyp
     bad.write_bytes(bad.read_bytes()[:-8])
     code, out = run("label_lidar", "--sequence", "seq-a")
     assert code == 2 and bad.name in out and str(n - 2) in out and str(n) in out
-    assert not Path("data/work/seq-a/labels_raw.zarr").exists()
+    assert not Path("data/work/labels_raw/seq-a.zarr").exists()
     params = yaml.safe_load(Path("params.yaml").read_text())
     params["label_lidar"]["segmenter"] = "pointnet"
     Path("params.yaml").write_text(yaml.safe_dump(params))

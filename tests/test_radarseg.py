@@ -62,7 +62,7 @@ def _run(args, cwd, env_extra=None):
 def project(tmp_path_factory):
     d = tmp_path_factory.mktemp("proj")
     for s in ("seqA", "seqB"):
-        write_world(d / "data/raw" / s, d / "data/work" / s, radar_scans=4, seed=hash(s) % 100)
+        write_world(d / "data/raw" / s, d / "data/work/labels" / f"{s}.zarr", radar_scans=4, seed=len(s) + ord(s[-1]))
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["data"].update(sequences=["seqA", "seqB"], train=["seqA"], test=["seqB"])
     params["render_bev"].update(range_pool=2, max_range_m=25.0)
@@ -80,7 +80,7 @@ def test_render_bev_agrees_with_ground_truth(project):
 
     from pipeline.radarseg.data import open_bev
 
-    bev = open_bev(project / "data/work/seqA/bev.zarr")
+    bev = open_bev(project / "data/work/bev/seqA.zarr")
     hits = total = 0
     for i, t in enumerate(bev.t_us):
         _, labels, mask = bev.read(i)
@@ -119,7 +119,7 @@ def test_train_resume_segment_evaluate(project):
         assert r.returncode == 0, r.stderr
     import zarr
 
-    z = zarr.open_group(str(project / "data/work/seqB/radar_seg.zarr"), mode="r")
+    z = zarr.open_group(str(project / "data/work/radar_seg/seqB.zarr"), mode="r")
     assert z["prob"].shape == (4, 3, 64, 320) and z["masked/only_building"].shape == (4, 64, 640)
     r = _run(["stages.evaluate_segmentation"], project)
     assert r.returncode == 0, r.stderr
@@ -150,7 +150,7 @@ def test_bad_inputs(project, tmp_path):
     g.create_array("t_us", data=np.arange(2))
     for k, shp in (("power", (2, 8, 16)), ("labels", (2, 3, 8, 15)), ("mask", (2, 8, 16))):
         g.create_array(k, shape=shp, dtype="uint8")
-    g.attrs.update(dict(open_bev(project / "data/work/seqA/bev.zarr").group.attrs))
+    g.attrs.update(dict(open_bev(project / "data/work/bev/seqA.zarr").group.attrs))
     with pytest.raises(DataFormatError, match="mismatched shapes"):
         open_bev(tmp_path / "bad.zarr")
     m = RadarUNet(UNetSpec(width=4, depth=2))
