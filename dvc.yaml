@@ -16,7 +16,7 @@ stages:
         - data.dataset
         - segment_ground
       outs:
-        - ${data.work_dir}/${item}/ground.zarr
+        - ${data.work_dir}/ground/${item}.zarr
 
   label_lidar:
     foreach: ${data.sequences}
@@ -29,14 +29,14 @@ stages:
         - pipeline/lidar/taxonomy.py
         - pipeline/io/semantickitti.py
         - ${data.raw_dir}/${item}
-        - ${data.work_dir}/${item}/ground.zarr
+        - ${data.work_dir}/ground/${item}.zarr
       params:
         - data.raw_dir
         - data.work_dir
         - data.dataset
         - label_lidar
       outs:
-        - ${data.work_dir}/${item}/labels_raw.zarr
+        - ${data.work_dir}/labels_raw/${item}.zarr
 
   refine_labels:
     foreach: ${data.sequences}
@@ -46,15 +46,15 @@ stages:
         - stages/refine_labels.py
         - pipeline/lidar/refine.py
         - ${data.raw_dir}/${item}/lidar
-        - ${data.work_dir}/${item}/ground.zarr
-        - ${data.work_dir}/${item}/labels_raw.zarr
+        - ${data.work_dir}/ground/${item}.zarr
+        - ${data.work_dir}/labels_raw/${item}.zarr
       params:
         - data.raw_dir
         - data.work_dir
         - data.dataset
         - refine_labels
       outs:
-        - ${data.work_dir}/${item}/labels.zarr
+        - ${data.work_dir}/labels/${item}.zarr
 
   evaluate_labels:
     cmd: python -m stages.evaluate_labels
@@ -65,7 +65,9 @@ stages:
       - pipeline/lidar/segmenters
       - pipeline/lidar/refine.py
       - ${data.raw_dir}
-      - ${data.work_dir}
+      - ${data.work_dir}/ground
+      - ${data.work_dir}/labels_raw
+      - ${data.work_dir}/labels
     params:
       - data
       - label_lidar
@@ -75,6 +77,86 @@ stages:
       - ${evaluate_labels.reports_dir}
     metrics:
       - ${evaluate_labels.metrics}:
+          cache: false
+
+  render_bev:
+    foreach: ${data.sequences}
+    do:
+      cmd: python -m stages.render_bev --sequence ${item}
+      deps:
+        - stages/render_bev.py
+        - pipeline/radarseg/bev.py
+        - pipeline/radarseg/se3.py
+        - pipeline/radarseg/data.py
+        - data/raw/${item}
+        - ${data.work_dir}/labels/${item}.zarr
+      params:
+        - data.raw_dir
+        - data.work_dir
+        - data.dataset
+        - render_bev.range_pool
+        - render_bev.min_range_m
+        - render_bev.max_range_m
+        - render_bev.max_gap_ms
+        - render_bev.time_quantum_us
+      outs:
+        - ${data.work_dir}/bev/${item}.zarr
+  train:
+    cmd: python -m stages.train
+    deps:
+      - stages/train.py
+      - pipeline/radarseg/train.py
+      - pipeline/radarseg/unet.py
+      - pipeline/radarseg/losses.py
+      - pipeline/radarseg/sliding.py
+      - pipeline/radarseg/data.py
+      - ${data.work_dir}/bev      # every sequence's BEV store; train reads those in data.train
+    params:
+      - data.train
+      - train
+    outs:
+      - data/models/unet
+      - data/models/unet_checkpoints:
+          persist: true
+          cache: false
+      - data/live/train/plots:
+          cache: false
+    metrics:
+      - data/live/train/metrics.json:
+          cache: false
+  segment_radar:
+    foreach: ${data.sequences}
+    do:
+      cmd: python -m stages.segment_radar --sequence ${item}
+      deps:
+        - stages/segment_radar.py
+        - pipeline/radarseg/segment.py
+        - pipeline/radarseg/sliding.py
+        - data/raw/${item}/radar
+        - data/models/unet
+      params:
+        - segment_radar
+      outs:
+        - ${data.work_dir}/radar_seg/${item}.zarr
+  evaluate_segmentation:
+    cmd: python -m stages.evaluate_segmentation
+    deps:
+      - stages/evaluate_segmentation.py
+      - pipeline/radarseg/evaluate.py
+      - pipeline/radarseg/metrics.py
+      - ${data.work_dir}/bev
+      - ${data.work_dir}/radar_seg
+      - ${data.raw_dir}
+    params:
+      - data.test
+      - segment_radar.threshold
+      - evaluate_segmentation
+    outs:
+      - data/reports/segmentation
+    metrics:
+      - data/metrics/segmentation.json:
+          cache: false
+      - data/metrics/segmentation_per_sequence.json:
           cache: false
 
   run_odometry:
@@ -111,7 +193,7 @@ stages:
       - ${data.raw_dir}/${item.seq}/radar
       - ${data.raw_dir}/${item.seq}/applanix/imu.csv
       - ${data.raw_dir}/${item.seq}/calib
-      - ${data.work_dir}/${item.seq}/radar_seg.zarr
+      - ${data.work_dir}/radar_seg/${item.seq}.zarr
     params:
       - data.raw_dir
       - data.work_dir
@@ -152,3 +234,15 @@ stages:
           x: sequence
           y: trans_improvement_pct
           cache: false
+
+plots:
+  - Training loss:
+      x: step
+      y:
+        data/live/train/plots/metrics/train/loss.tsv: loss
+  - Validation IoU:
+      x: step
+      y:
+        data/live/train/plots/metrics/val/iou_vehicle.tsv: iou_vehicle
+        data/live/train/plots/metrics/val/iou_vegetation.tsv: iou_vegetation
+        data/live/train/plots/metrics/val/iou_building.tsv: iou_building

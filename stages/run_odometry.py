@@ -1,7 +1,7 @@
 """radseg run_odometry: CFEAR-3 radar odometry of one sequence for one variant (DVC matrix stage).
 
 Reads the radar scans (and, for ``*_imu`` variants, ``applanix/imu.csv`` and the calibration; for
-semantic variants ``<work_dir>/<seq>/radar_seg.zarr``). Never reads the ground-truth poses.
+semantic variants ``<work_dir>/radar_seg/<seq>.zarr``). Never reads the ground-truth poses.
 Writes ``<out_dir>/<variant>/<seq>.txt`` (Boreas benchmark format) and ``<out_dir>/<variant>/<seq>/``
 with ``<seq>.kitti``, ``<seq>.tum``, ``log.csv`` (one row per scan, degraded scans marked),
 ``kstrongest_mse.json`` (semantic variants) and ``config.json``.
@@ -111,7 +111,7 @@ def main(
     if var.semantic:
         from pipeline.io.radar_seg import MaskedRadar
 
-        masked = MaskedRadar(Path(cfg.data.work_dir) / sequence / "radar_seg.zarr", var.source)
+        masked = MaskedRadar(Path(cfg.data.work_dir) / "radar_seg" / f"{sequence}.zarr", var.source)
 
     def scans():
         for i in range(len(times)):

@@ -30,7 +30,7 @@ def project(tmp_path_factory):
     write_sequence(root / "raw" / SEQ, traj, walls, t, rng, bins=800)
     seq = open_sequence(root / "raw" / SEQ)
     power = np.stack([seq.radar(i).power for i in range(len(t))])
-    with atomic_store(root / "work" / SEQ / "radar_seg.zarr") as g:
+    with atomic_store(root / "work" / "radar_seg" / f"{SEQ}.zarr") as g:
         write_dense(g, "t_us", t)
         for m in ("none_removed", "vehicle_removed", "only_building"):
             q = power.copy()

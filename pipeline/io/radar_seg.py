@@ -1,4 +1,4 @@
-"""Reader of the masked radar written by ``segment_radar`` (``data/work/<seq>/radar_seg.zarr``).
+"""Reader of the masked radar written by ``segment_radar`` (``data/work/radar_seg/<seq>.zarr``).
 
 Layout: ``t_us`` [S] int64 scan times; ``masked/<variant>`` [S, A, R] uint8 radar power with the
 removed bins zeroed, at the raw radar resolution, for ``<variant>`` in ``none_removed``,
