@@ -1,0 +1,74 @@
+"""Whole-dataset generation: one city, several drives in a process pool, and the map."""
+
+from __future__ import annotations
+
+import logging
+from concurrent.futures import ProcessPoolExecutor
+from functools import lru_cache
+from pathlib import Path
+
+from pipeline.config import SimSequenceParams, SimulateParams
+from pipeline.io.radar_png import BOREAS_RESOLUTION_NEW_M
+from pipeline.sim.lidar import LidarModel
+from pipeline.sim.meshes import MeshParts, static_parts
+from pipeline.sim.osm import write_osm
+from pipeline.sim.profiles import resolve
+from pipeline.sim.radar import RadarModel
+from pipeline.sim.world import World, build_world
+from pipeline.sim.writer import Sensors, SequenceSpec, write_sequence
+
+log = logging.getLogger(__name__)
+
+
+def sensors_from(cfg: SimulateParams) -> Sensors:
+    lc, rc, ic = cfg.lidar, cfg.radar, cfg.imu
+    return Sensors(
+        lidar=LidarModel(lc.beams, lc.azimuth_steps, lc.elevation_min_deg, lc.elevation_max_deg, lc.max_range_m,
+                         lc.range_noise_m, lc.dropout),
+        radar=RadarModel(rc.azimuths, rc.range_bins, BOREAS_RESOLUTION_NEW_M, rc.horizontal_beam_deg,
+                         rc.vertical_fov_deg, rc.rays_horizontal, rc.rays_vertical),
+        imu_rate_hz=ic.rate_hz, gyro_bias_rps=ic.gyro_bias_rps, gyro_noise_rps=ic.gyro_noise_rps,
+        gyro_scale_error=ic.gyro_scale_error, accel_noise_mps2=ic.accel_noise_mps2,
+        compress_level=rc.compress_level)
+
+
+@lru_cache(maxsize=2)
+def city(world_seed: int, size_m: float) -> World:
+    return build_world(world_seed, size_m)
+
+
+@lru_cache(maxsize=4)
+def city_parts(world_seed: int, size_m: float, vegetation: float) -> tuple[MeshParts, MeshParts]:
+    w = city(world_seed, size_m)
+    return (static_parts(w, radar=False, foliage_density=vegetation, seed=world_seed),
+            static_parts(w, radar=True, seed=world_seed))
+
+
+def simulate_sequence(cfg: SimulateParams, seq: SimSequenceParams, out_dir: str | Path, progress: bool = True) -> Path:
+    """Write one sequence folder under ``out_dir``; returns its path."""
+    cfg = resolve(cfg)
+    w = city(cfg.world_seed, cfg.world_size_m)
+    lid, rad = city_parts(cfg.world_seed, cfg.world_size_m, seq.vegetation_density)
+    spec = SequenceSpec(seq.name, seq.seed, seq.route_length_m, seq.weather, seq.traffic_density,
+                        seq.vegetation_density)
+    return write_sequence(w, lid, rad, spec, sensors_from(cfg), Path(out_dir), progress=progress)
+
+
+def _job(args: tuple[dict, dict, str, bool]) -> str:
+    cfg, seq, out, progress = args
+    return str(simulate_sequence(SimulateParams.model_validate(cfg), SimSequenceParams.model_validate(seq), out,
+                                 progress))
+
+
+def simulate_dataset(cfg: SimulateParams, out_dir: str | Path, progress: bool = True) -> list[Path]:
+    """Write all sequences of ``cfg`` and ``map.osm`` into ``out_dir`` (which must exist)."""
+    out_dir = Path(out_dir)
+    cfg = resolve(cfg)
+    write_osm(out_dir / "map.osm", city(cfg.world_seed, cfg.world_size_m), cfg.world_seed)
+    jobs = [(cfg.model_dump(), s.model_dump(), str(out_dir), progress) for s in cfg.sequences]
+    if cfg.workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=min(cfg.workers, len(jobs))) as pool:
+            paths = list(pool.map(_job, jobs))
+    else:
+        paths = [_job(j) for j in jobs]
+    return [Path(p) for p in paths]

@@ -1,0 +1,199 @@
+"""Navtech-like FMCW radar: finite beam, penetrable vegetation, speckle, side lobes, ghosts, saturation.
+
+Each azimuth row is cast from the radar pose at its own time. The beam is sampled by
+``rays_horizontal x rays_vertical`` rays weighted by a Gaussian beam pattern. Returns are
+accumulated as linear power per (azimuth, range bin), blurred by the range and azimuth
+point-spread functions (with side lobes), multiplied by speckle, added to a range-dependent
+noise floor and log-compressed to uint8 like the sensor.
+
+Radar frame: z down (``T_radar_lidar`` in the calibration); azimuth ``az`` points along
+``(cos az, sin az, 0)`` in that frame, i.e. clockwise seen from above.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import convolve1d
+
+from pipeline.io.radar_png import ENCODER_SIZE
+from pipeline.sim.lidar import SceneAttrs
+from pipeline.sim.meshes import RADAR_BIT, RADAR_PENETRABLE, RADAR_REFLECTIVITY_DB
+from pipeline.sim.raycast import nearest_of
+
+SWEEP_S = 0.25
+NOISE_DB = -47.0  # noise floor at long range, relative to a 0 dB target at 10 m
+DB_ZERO = -58.0  # dB mapped to 0
+DB_PER_LEVEL = 0.33  # dB per uint8 level (255 levels span ~84 dB)
+VEG_ATTEN_DB_PER_M = 3.0  # two-way loss through foliage
+# weather -> two-way attenuation dB/m (rain and snow change the radar little)
+WEATHER_RADAR = {"clear": 0.0, "rain": 0.004, "snow": 0.003, "fog": 0.0005}
+
+
+@dataclass
+class RadarModel:
+    azimuths: int
+    range_bins: int
+    resolution_m: float
+    horizontal_beam_deg: float
+    vertical_fov_deg: float
+    rays_horizontal: int
+    rays_vertical: int
+
+    def encoder(self) -> np.ndarray:
+        return np.round(np.arange(self.azimuths) * ENCODER_SIZE / self.azimuths).astype(np.uint16)
+
+    def azimuth_offsets_s(self) -> np.ndarray:
+        """[A] azimuth times relative to the scan (middle azimuth) time."""
+        dt = SWEEP_S / self.azimuths
+        return (np.arange(self.azimuths) - self.azimuths // 2) * dt
+
+    @property
+    def max_range_m(self) -> float:
+        return self.range_bins * self.resolution_m
+
+
+def _range_kernel() -> np.ndarray:
+    """Range point-spread: main lobe about 2 bins wide, side lobes near -28 dB decaying outwards."""
+    k = np.arange(-24, 25)
+    main = np.exp(-0.5 * (k / 0.9) ** 2)
+    side = 10 ** (-2.8 - 0.05 * np.abs(k)) * (np.abs(k) >= 3) * (0.6 + 0.4 * np.cos(np.pi * k / 2.5) ** 2)
+    return main + side
+
+
+def _azimuth_kernel() -> np.ndarray:
+    k = np.arange(-8, 9)
+    main = np.exp(-0.5 * (k / 0.7) ** 2)
+    side = 10 ** (-2.5 - 0.06 * np.abs(k)) * (np.abs(k) >= 2)
+    return main + side
+
+
+RANGE_KERNEL = _range_kernel()
+AZIMUTH_KERNEL = _azimuth_kernel()
+
+
+def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs, dynamic: SceneAttrs,
+                   weather: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One sweep. ``T_w_radar`` [A, 4, 4] is the radar pose at each azimuth's time.
+
+    Returns (power [A, R] uint8, ground-truth bitmask [A, R] uint8: 1 vehicle, 2 vegetation, 4 building).
+    """
+    A, R, res = model.azimuths, model.range_bins, model.resolution_m
+    az = model.encoder() / ENCODER_SIZE * 2 * np.pi
+    bw = np.deg2rad(model.horizontal_beam_deg)
+    dh = np.linspace(-bw, bw, model.rays_horizontal) if model.rays_horizontal > 1 else np.zeros(1)
+    vf = np.deg2rad(model.vertical_fov_deg)
+    dv = np.linspace(-vf, vf, model.rays_vertical) if model.rays_vertical > 1 else np.zeros(1)
+    gain = (np.exp(-4 * np.log(2) * (dh / bw) ** 2)[:, None] * (1 - 0.5 * (dv / max(vf, 1e-9)) ** 2)[None])
+    gain = gain / gain.sum()
+    nh, nv = len(dh), len(dv)
+    th = az[:, None, None] + dh[None, :, None]  # [A, nh, 1]
+    d_loc = np.stack([np.cos(th) * np.cos(dv), np.sin(th) * np.cos(dv),
+                      np.broadcast_to(-np.sin(dv), (A, nh, nv))], -1).reshape(A, nh * nv, 3)
+    Rw, o = T_w_radar[:, :3, :3], T_w_radar[:, :3, 3]
+    d_w = np.einsum("aij,anj->ani", Rw, d_loc).reshape(-1, 3)
+    o_w = np.repeat(o, nh * nv, axis=0)
+    g = np.tile(gain.reshape(-1), A)
+    row = np.repeat(np.arange(A), nh * nv)
+    in_beam = np.tile((np.abs(dh)[:, None] <= bw / 2 + 1e-9).repeat(nv, 1).reshape(-1), A)
+
+    power = np.zeros(A * R)
+    masks = np.zeros((3, A * R), dtype=bool)
+    rmax = model.max_range_m
+
+    def cast(orig: np.ndarray, dirs: np.ndarray):
+        d1, i1 = static.scene.cast(orig, dirs, rmax)
+        d2, i2 = dynamic.scene.cast(orig, dirs, rmax)
+        dist, tri, dyn = nearest_of(d1, i1, d2, i2)
+        hit = tri >= 0
+        cls = np.zeros(len(dist), np.int64)
+        mat = np.zeros(len(dist), np.int64)
+        cos_inc = np.zeros(len(dist))
+        for sel, sa in ((hit & ~dyn, static), (hit & dyn, dynamic)):
+            t = tri[sel]
+            cls[sel], mat[sel] = sa.cls[t], sa.mat[t]
+            cos_inc[sel] = np.abs(np.sum(sa.scene.normals[t] * dirs[sel], axis=1))
+        return dist, hit, cls, mat, cos_inc
+
+    def deposit(rows, r_m, p_lin, bits, mark):
+        b = np.floor(r_m / res).astype(np.int64)
+        ok = (b >= 0) & (b < R)
+        flat = rows[ok] * R + b[ok]
+        power[:] += np.bincount(flat, weights=p_lin[ok], minlength=A * R)
+        m = mark[ok]
+        for k, bit in enumerate((1, 2, 4)):
+            sel = m & ((bits[ok] & bit) > 0)
+            masks[k, flat[sel]] = True
+
+    atten = WEATHER_RADAR[weather]
+    dist, hit, cls, mat, cos_inc = cast(o_w, d_w)
+    pen = hit & RADAR_PENETRABLE[mat]
+    hard = hit & ~pen
+
+    def surface_power(r_m, mat_, cos_, g_):
+        refl = RADAR_REFLECTIVITY_DB[mat_]
+        spec = 10 * np.log10(0.08 + cos_**2) + 8.0 * cos_**30
+        db = refl + spec - 20 * np.log10(np.maximum(r_m, 1.0) / 10.0) - atten * r_m
+        return g_ * 10 ** (db / 10)
+
+    # hard surfaces: one return each, mildly fluctuating (a dominant scatterer)
+    p_hard = surface_power(dist[hard], mat[hard], cos_inc[hard], g[hard]) * rng.gamma(6.0, 1 / 6.0, int(hard.sum()))
+    deposit(row[hard], dist[hard], p_hard, RADAR_BIT[cls[hard]], in_beam[hard])
+    # vegetation: a solid mass from entry to exit with strongly fluctuating returns, then what lies behind
+    iv = np.flatnonzero(pen)
+    if len(iv):
+        entry = dist[iv] + rng.normal(0, 0.25, len(iv))
+        o2 = o_w[iv] + d_w[iv] * (dist[iv, None] + 0.05)
+        d_ex, h_ex, _, _, _ = cast(o2, d_w[iv])
+        chord = np.where(h_ex, np.minimum(d_ex, 12.0), 1.0)
+        n_b = np.maximum(1, (chord / res).astype(np.int64))
+        rep = np.repeat(np.arange(len(iv)), n_b)
+        offs = np.arange(len(rep)) - np.repeat(np.cumsum(n_b) - n_b, n_b)
+        r_in = entry[rep] + offs * res
+        base = surface_power(entry, mat[iv], np.full(len(iv), 0.6), g[iv])[rep]
+        depth = offs * res
+        p_veg = base * 10 ** (-VEG_ATTEN_DB_PER_M * depth / 10) * 0.12 * rng.exponential(1.0, len(rep))
+        p_veg *= (rng.random(len(rep)) > 0.25)
+        deposit(row[iv][rep], r_in, p_veg, np.full(len(rep), 2, np.int64), in_beam[iv][rep])
+        # partly penetrated: the next surface behind the canopy, attenuated by the chord
+        o3 = o2 + d_w[iv] * (chord[:, None] + 0.05)
+        d3, h3, c3, m3, ci3 = cast(o3, d_w[iv])
+        h3 &= ~RADAR_PENETRABLE[m3]
+        r3 = (dist[iv] + chord + 0.1 + d3)[h3]
+        p3 = surface_power(r3, m3[h3], ci3[h3], g[iv][h3]) * 10 ** (-VEG_ATTEN_DB_PER_M * chord[h3] / 10)
+        deposit(row[iv][h3], r3, p3 * rng.gamma(3.0, 1 / 3.0, len(r3)), RADAR_BIT[c3[h3]], in_beam[iv][h3])
+
+    img = power.reshape(A, R)
+    # multipath ghosts behind strong reflectors: double bounce (2r) and a side-wall path (r + extra)
+    strong = img > 10 ** (-1.5)
+    ra, rb = np.nonzero(strong)
+    if len(ra):
+        pick = rng.random(len(ra)) < 0.25
+        ra, rb = ra[pick], rb[pick]
+        pv = img[ra, rb]
+        gb = 2 * rb
+        ok = gb < R
+        np.add.at(img, (ra[ok], gb[ok]), pv[ok] * 10 ** (-1.8))
+        extra = (rng.uniform(3, 25, len(ra)) / res).astype(np.int64)
+        gb = rb + extra
+        ok = gb < R
+        np.add.at(img, ((ra[ok] + rng.integers(-2, 3, int(ok.sum()))) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
+    img = convolve1d(img, RANGE_KERNEL, axis=1, mode="constant")
+    img = convolve1d(img, AZIMUTH_KERNEL, axis=0, mode="wrap")
+    # speckle on everything the radar receives, plus a noise floor rising at short range
+    img *= rng.exponential(1.0, img.shape) * 0.5 + 0.5
+    r_m = (np.arange(R) + 0.5) * res
+    floor = 10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))
+    img += floor[None] * rng.exponential(1.0, img.shape)
+    # receiver saturation: an occasional streak of bright azimuths
+    if rng.random() < 0.15:
+        a0 = int(rng.integers(A))
+        w = int(rng.integers(1, 4))
+        img[np.arange(a0, a0 + w) % A] += 10 ** (-1.0) * (0.3 + np.exp(-r_m / 60.0))[None] * rng.uniform(0.5, 1.5)
+    # the sensor's own housing: a bright ring in the first bins
+    img[:, : max(1, int(1.2 / res))] += 1.0
+    db = 10 * np.log10(img)
+    out = np.clip(np.round((db - DB_ZERO) / DB_PER_LEVEL), 0, 255).astype(np.uint8)
+    gt = (masks[0] * 1 + masks[1] * 2 + masks[2] * 4).astype(np.uint8).reshape(A, R)
+    return out, gt

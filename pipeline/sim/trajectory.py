@@ -1,0 +1,165 @@
+"""Drives along the street graph: route, speed profile, continuous pose and rates.
+
+``Drive.T_w_body(t_s)`` gives [N, 4, 4] poses of a vehicle frame (x forward, y left, z up,
+origin ``height_m`` above the road along the terrain normal) in the world frame at drive
+times ``t_s`` (seconds from the drive's start). The ego vehicle's body frame is the lidar frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from pipeline.sim.world import World
+
+
+@dataclass
+class DriveStyle:
+    v_max_mps: float = 13.0
+    a_acc_mps2: float = 1.5
+    a_dec_mps2: float = 2.0
+    a_lat_mps2: float = 2.0
+    stop_prob: float = 0.35  # chance of a full stop at each junction
+    dwell_s: tuple[float, float] = (1.0, 3.5)
+    lane_offset_m: float = 1.75
+    height_m: float = 1.9
+
+
+def random_route(world: World, rng: np.random.Generator, length_m: float, start: int | None = None) -> list[int]:
+    """Node sequence of a walk on the street graph without U-turns, at least ``length_m`` long."""
+    g = world.streets
+    nodes = g.nodes_xy
+    nbrs = [g.neighbours(n) for n in range(len(nodes))]
+    cur = int(rng.integers(len(nodes))) if start is None else start
+    route = [cur]
+    total = 0.0
+    prev = None
+    while total < length_m:
+        options = [n for n in nbrs[cur] if n != prev] or nbrs[cur]
+        if prev is not None and len(options) > 1:
+            d_in = nodes[cur] - nodes[prev]
+            d_in /= np.linalg.norm(d_in)
+            w = []
+            for n in options:
+                d = nodes[n] - nodes[cur]
+                d /= np.linalg.norm(d)
+                w.append(2.0 if np.dot(d, d_in) > 0.7 else 1.0)
+            w = np.array(w) / np.sum(w)
+            nxt = int(rng.choice(options, p=w))
+        else:
+            nxt = int(rng.choice(options))
+        total += float(np.linalg.norm(nodes[nxt] - nodes[cur]))
+        prev, cur = cur, nxt
+        route.append(cur)
+    return route
+
+
+class Drive:
+    """A vehicle driving a node route with accel-limited speed, smooth turns and junction stops."""
+
+    def __init__(self, world: World, route: list[int], rng: np.random.Generator, style: DriveStyle,
+                 length_m: float | None = None, ds_m: float = 0.2):
+        self.world, self.style = world, style
+        pts = world.streets.nodes_xy[route]
+        # dense centre line, offset to the right lane, smoothed into turns
+        seg_len = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        s_nodes = np.concatenate([[0.0], np.cumsum(seg_len)])
+        s = np.arange(0.0, s_nodes[-1], ds_m)
+        xy = np.column_stack([np.interp(s, s_nodes, pts[:, 0]), np.interp(s, s_nodes, pts[:, 1])])
+        seg_idx = np.clip(np.searchsorted(s_nodes, s, side="right") - 1, 0, len(seg_len) - 1)
+        d = np.diff(pts, axis=0)[seg_idx] / seg_len[seg_idx, None]
+        right = np.column_stack([d[:, 1], -d[:, 0]])
+        xy = xy + right * style.lane_offset_m
+        sig = 5.0 / ds_m
+        xy = np.column_stack([gaussian_filter1d(xy[:, 0], sig, mode="nearest"),
+                              gaussian_filter1d(xy[:, 1], sig, mode="nearest")])
+        # re-parametrise by arc length
+        step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        sa = np.concatenate([[0.0], np.cumsum(step)])
+        self.s_path = np.arange(0.0, sa[-1], ds_m)
+        self.xy = np.column_stack([np.interp(self.s_path, sa, xy[:, 0]), np.interp(self.s_path, sa, xy[:, 1])])
+        tang = np.gradient(self.xy, ds_m, axis=0)
+        self.heading = np.unwrap(np.arctan2(tang[:, 1], tang[:, 0]))
+        curv = np.abs(np.gradient(self.heading, ds_m))
+        end = self.s_path[-1] if length_m is None else min(self.s_path[-1], length_m)
+        # speed limit: cruise, curvature, stops at junctions
+        v = np.minimum(style.v_max_mps, np.sqrt(style.a_lat_mps2 / np.maximum(curv, 1e-6)))
+        v[0] = 0.0
+        dwell = np.zeros_like(v)
+        for k, sn in enumerate(s_nodes[1:-1], start=1):
+            if rng.random() < style.stop_prob:
+                i = int(np.clip(np.searchsorted(self.s_path, sn - 9.0), 1, len(v) - 2))
+                v[i] = 0.0
+                dwell[i] = rng.uniform(*style.dwell_s)
+            del k
+        # forward (accelerate) and backward (brake) passes
+        for i in range(1, len(v)):
+            v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + 2 * style.a_acc_mps2 * ds_m))
+        for i in range(len(v) - 2, -1, -1):
+            v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2 * style.a_dec_mps2 * ds_m))
+        vm = 0.5 * (v[1:] + v[:-1])
+        dt = ds_m / np.maximum(vm, 1e-3)
+        t_knots = [0.0]
+        s_knots = [0.0]
+        t = 0.0
+        for i in range(1, len(v)):
+            t += dt[i - 1]
+            t_knots.append(t)
+            s_knots.append(self.s_path[i])
+            if dwell[i] > 0:
+                t += dwell[i]
+                t_knots.append(t)
+                s_knots.append(self.s_path[i])
+        t_knots, s_knots = np.array(t_knots), np.array(s_knots)
+        # uniform 1 kHz s(t), smoothed for bounded jerk
+        self.dt_grid = 1e-3
+        tg = np.arange(0.0, t_knots[-1], self.dt_grid)
+        sg = gaussian_filter1d(np.interp(tg, t_knots, s_knots), 0.25 / self.dt_grid, mode="nearest")
+        self.t_grid, self.s_grid = tg, np.maximum.accumulate(sg)
+        self.end_s = float(end)
+        self.duration_s = float(np.interp(end, self.s_grid, self.t_grid)) if end < self.s_grid[-1] else float(tg[-1])
+
+    def s_at(self, t_s: np.ndarray) -> np.ndarray:
+        return np.interp(np.asarray(t_s, dtype=np.float64), self.t_grid, self.s_grid)
+
+    def planar(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(xy [N, 2], heading [N]) at times ``t_s``."""
+        s = self.s_at(t_s)
+        xy = np.column_stack([np.interp(s, self.s_path, self.xy[:, 0]), np.interp(s, self.s_path, self.xy[:, 1])])
+        return xy, np.interp(s, self.s_path, self.heading)
+
+    def T_w_body(self, t_s: np.ndarray) -> np.ndarray:
+        """[N, 4, 4] body poses in the world frame; the body rests on the terrain (pitch and roll follow it)."""
+        t_s = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
+        xy, h = self.planar(t_s)
+        gx, gy = self.world.terrain.gradient(xy[:, 0], xy[:, 1])
+        z = self.world.ground_z(xy[:, 0], xy[:, 1])
+        n = np.column_stack([-gx, -gy, np.ones_like(gx)])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        f = np.column_stack([np.cos(h), np.sin(h), np.cos(h) * gx + np.sin(h) * gy])
+        f -= n * np.sum(f * n, axis=1, keepdims=True)
+        f /= np.linalg.norm(f, axis=1, keepdims=True)
+        left = np.cross(n, f)
+        T = np.tile(np.eye(4), (len(t_s), 1, 1))
+        T[:, :3, 0], T[:, :3, 1], T[:, :3, 2] = f, left, n
+        T[:, :3, 3] = np.column_stack([xy, z]) + n * self.style.height_m
+        return T
+
+
+def body_rates(drive: Drive, t_s: np.ndarray, T_body_x: np.ndarray | None = None, h_s: float = 0.005
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pose, ENU velocity, body-frame angular velocity and world acceleration of frame x at ``t_s``.
+
+    Frame x is rigidly attached: ``T_w_x = T_w_body @ T_body_x`` (identity if None).
+    Returns (T_w_x [N,4,4], vel_w [N,3], angvel_x [N,3] in frame x, accel_w [N,3]).
+    """
+    t_s = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
+    Tbx = np.eye(4) if T_body_x is None else T_body_x
+    Tm, T0, Tp = (drive.T_w_body(t_s + d) @ Tbx for d in (-h_s, 0.0, h_s))
+    vel = (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * h_s)
+    acc = (Tp[:, :3, 3] - 2 * T0[:, :3, 3] + Tm[:, :3, 3]) / h_s**2
+    dR = np.einsum("nji,njk->nik", Tm[:, :3, :3], Tp[:, :3, :3])  # R_m^T R_p
+    w = np.stack([dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], 1) / 2
+    return T0, vel, w / (2 * h_s), acc

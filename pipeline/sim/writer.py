@@ -1,0 +1,193 @@
+"""Simulate one drive and write it as a Boreas sequence folder (plus ``groundtruth/``).
+
+Only the ``pipeline.io`` writers touch the files. Times: the sequence name's date/time (UTC)
+is drive time 0; radar scans every 0.25 s (file-name time = middle azimuth), lidar every 0.1 s
+(file-name time = mid-sweep).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pipeline.io.boreas import (
+    PoseTable,
+    rpy_from_rot,
+    write_calib,
+    write_imu_csv,
+    write_lidar_bin,
+    write_poses_csv,
+)
+from pipeline.io.groundtruth import write_label_file, write_radar_mask_png
+from pipeline.io.radar_png import RadarScan, boreas_resolution_m, write_radar_png
+from pipeline.sim.imu import simulate_imu
+from pipeline.sim.lidar import SWEEP_S as LIDAR_SWEEP_S
+from pipeline.sim.lidar import LidarModel, SceneAttrs, simulate_lidar
+from pipeline.sim.meshes import MeshParts
+from pipeline.sim.radar import SWEEP_S as RADAR_SWEEP_S
+from pipeline.sim.radar import RadarModel, simulate_radar
+from pipeline.sim.raycast import RayScene
+from pipeline.sim.traffic import Actors, dynamic_parts, make_actors
+from pipeline.sim.trajectory import Drive, DriveStyle, body_rates, random_route
+from pipeline.sim.world import World
+
+log = logging.getLogger(__name__)
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def _T(R: np.ndarray, origin_in_lidar: np.ndarray) -> np.ndarray:
+    """T_sensor_lidar for a sensor with rotation R (sensor <- lidar) placed at ``origin_in_lidar``."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = -R @ origin_in_lidar
+    return T
+
+
+# Boreas-like mounting: the radar 0.3 m under the lidar, z down (180 deg about x) and a 0.6 deg yaw offset;
+# the applanix 1.1 m under it, x right / y forward / z up.
+T_RADAR_LIDAR = _T(_rot_x(np.pi) @ _rot_z(np.deg2rad(0.6)), np.array([-0.06, 0.02, -0.30]))
+T_APPLANIX_LIDAR = _T(np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]), np.array([0.1, 0.0, -1.1]))
+T_CAMERA_LIDAR = _T(np.array([[0.0, -1, 0], [0, 0, -1], [1, 0, 0]]), np.array([0.3, 0.0, -0.2]))
+P_CAMERA = np.array([[600.0, 0, 400, 0], [0, 600, 300, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def sequence_start_us(name: str) -> int:
+    """UNIX µs of the date/time in a name like ``boreas-2024-06-03-10-15`` (UTC)."""
+    y, mo, d, h, mi = (int(v) for v in name.split("-")[1:6])
+    return int(dt.datetime(y, mo, d, h, mi, tzinfo=dt.UTC).timestamp()) * 1_000_000
+
+
+@dataclass
+class SequenceSpec:
+    name: str
+    seed: int
+    route_length_m: float
+    weather: str
+    traffic_density: float
+    vegetation_density: float
+
+
+@dataclass
+class Sensors:
+    lidar: LidarModel
+    radar: RadarModel
+    imu_rate_hz: float
+    gyro_bias_rps: float
+    gyro_noise_rps: float
+    gyro_scale_error: float
+    accel_noise_mps2: float
+    compress_level: int
+
+
+def _attrs(parts: MeshParts) -> SceneAttrs:
+    tris, cls, obj, mat = parts.arrays()
+    return SceneAttrs(RayScene(tris), cls, obj, mat)
+
+
+def pose_table(T_w_s: np.ndarray, vel_w: np.ndarray, angvel_s: np.ndarray, t_us: np.ndarray, world: World
+               ) -> PoseTable:
+    o = world.origin
+    r, p, h = rpy_from_rot(T_w_s[:, :3, :3])
+    xyz = T_w_s[:, :3, 3] + np.array([o.easting_m, o.northing_m, o.altitude_m])
+    return PoseTable(t_us=np.asarray(t_us, np.int64), xyz_enu_m=xyz, vel_enu_mps=vel_w,
+                     rpy_rad=np.column_stack([r, p, h]), angvel_sensor_rps=angvel_s)
+
+
+class DriveSim:
+    """Everything of one drive that the sensor models need: scenes, ego drive, actors."""
+
+    def __init__(self, world: World, world_lidar: MeshParts, world_radar: MeshParts, spec: SequenceSpec):
+        ss = np.random.SeedSequence([spec.seed, 11])
+        r_route, r_actor, self.r_lidar, self.r_radar, self.r_imu = (np.random.default_rng(s) for s in ss.spawn(5))
+        self.world, self.spec = world, spec
+        route = random_route(world, r_route, spec.route_length_m + 120.0)
+        self.drive = Drive(world, route, r_route, DriveStyle(), length_m=spec.route_length_m)
+        self.duration_s = self.drive.duration_s
+        self.actors: Actors = make_actors(world, r_actor, spec.traffic_density, self.duration_s)
+        lid = MeshParts()
+        lid.extend(world_lidar)
+        lid.extend(self.actors.static)
+        rad = MeshParts()
+        rad.extend(world_radar)
+        rad.extend(self.actors.static)
+        self.lidar_scene = _attrs(lid)
+        self.radar_scene = _attrs(rad)
+        self.t0_us = sequence_start_us(spec.name)
+
+    def dynamic(self, t_s: float) -> SceneAttrs:
+        xy, _ = self.drive.planar(np.array([t_s]))
+        return _attrs(dynamic_parts(self.world, self.actors, t_s, xy[0]))
+
+    def lidar_scan(self, model: LidarModel, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        T = self.drive.T_w_body(t_s + model.firing_offsets_s())
+        return simulate_lidar(model, T, self.lidar_scene, self.dynamic(t_s), self.spec.weather, self.r_lidar)
+
+    def radar_scan(self, model: RadarModel, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        T = self.drive.T_w_body(t_s + model.azimuth_offsets_s()) @ np.linalg.inv(T_RADAR_LIDAR)
+        return simulate_radar(model, T, self.radar_scene, self.dynamic(t_s), self.spec.weather, self.r_radar)
+
+
+def sensor_times_s(duration_s: float, period_s: float, sweep_s: float, mid_fraction: float = 0.5) -> np.ndarray:
+    """File-name times (drive seconds) of sweeps lying wholly inside [0, duration_s]."""
+    n = int(np.floor((duration_s - sweep_s) / period_s)) + 1
+    return np.arange(max(n, 0)) * period_s + sweep_s * mid_fraction
+
+
+def write_sequence(world: World, world_lidar: MeshParts, world_radar: MeshParts, spec: SequenceSpec,
+                   sensors: Sensors, out_dir: Path, progress: bool = True) -> Path:
+    """Simulate ``spec`` and write ``out_dir/<name>/`` in the Boreas layout."""
+    sim = DriveSim(world, world_lidar, world_radar, spec)
+    root = Path(out_dir) / spec.name
+    for sub in ("radar", "lidar", "applanix", "calib", "groundtruth/lidar", "groundtruth/radar"):
+        (root / sub).mkdir(parents=True, exist_ok=True)
+    lm, rm = sensors.lidar, sensors.radar
+    lidar_t = sensor_times_s(sim.duration_s, 0.1, LIDAR_SWEEP_S)
+    radar_mid = (rm.azimuths // 2 + 0.5) / rm.azimuths
+    radar_t = sensor_times_s(sim.duration_s, 0.25, RADAR_SWEEP_S, radar_mid)
+    lidar_us = sim.t0_us + np.round(lidar_t * 1e6).astype(np.int64)
+    radar_us = sim.t0_us + np.round(radar_t * 1e6).astype(np.int64)
+    bar = tqdm(total=len(lidar_t) + len(radar_t), desc=spec.name, disable=not progress, leave=False)
+    for t_s, t_us in zip(lidar_t, lidar_us, strict=True):
+        pts, labels = sim.lidar_scan(lm, float(t_s))
+        write_lidar_bin(root / "lidar" / f"{t_us}.bin", pts)
+        write_label_file(root / "groundtruth" / "lidar" / f"{t_us}.label", labels)
+        bar.update()
+    res = boreas_resolution_m(int(radar_us[0])) if len(radar_us) else rm.resolution_m
+    for t_s, t_us in zip(radar_t, radar_us, strict=True):
+        power, gt = sim.radar_scan(rm, float(t_s))
+        az_us = int(t_us) + np.round(rm.azimuth_offsets_s() * 1e6).astype(np.int64)
+        scan = RadarScan(t_us=int(t_us), azimuth_t_us=az_us, encoder=rm.encoder(),
+                         valid=np.ones(rm.azimuths, bool), power=power, resolution_m=res)
+        write_radar_png(root / "radar" / f"{t_us}.png", scan, compress_level=sensors.compress_level)
+        write_radar_mask_png(root / "groundtruth" / "radar" / f"{t_us}.png", gt)
+        bar.update()
+    bar.close()
+    T_lidar_radar = np.linalg.inv(T_RADAR_LIDAR)
+    for name, t_s, t_us, Tbx, Rsl in (("lidar_poses.csv", lidar_t, lidar_us, None, np.eye(3)),
+                                      ("radar_poses.csv", radar_t, radar_us, T_lidar_radar, T_RADAR_LIDAR[:3, :3])):
+        T, vel, w, _ = body_rates(sim.drive, t_s, Tbx)
+        del Rsl
+        write_poses_csv(root / "applanix" / name, pose_table(T, vel, w, t_us, world))
+    imu = simulate_imu(sim.drive, np.linalg.inv(T_APPLANIX_LIDAR), sim.t0_us, sim.duration_s, sensors.imu_rate_hz,
+                       sensors.gyro_bias_rps, sensors.gyro_noise_rps, sensors.gyro_scale_error,
+                       sensors.accel_noise_mps2, sim.r_imu)
+    write_imu_csv(root / "applanix" / "imu.csv", imu)
+    write_calib(root / "calib" / "T_radar_lidar.txt", T_RADAR_LIDAR)
+    write_calib(root / "calib" / "T_applanix_lidar.txt", T_APPLANIX_LIDAR)
+    write_calib(root / "calib" / "T_camera_lidar.txt", T_CAMERA_LIDAR)
+    write_calib(root / "calib" / "P_camera.txt", P_CAMERA)
+    return root
