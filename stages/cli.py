@@ -24,6 +24,7 @@ def _root() -> None:
 # (subcommand, module under stages/) in pipeline order. A new stage is one line here.
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
+    ("simulate", "simulate"),
 ]
 
 for _name, _module in STAGES:
