@@ -1,3 +1,4 @@
+# radseg pipeline. Each stage is one `radseg <stage>` CLI; `dvc repro` runs what changed.
 stages:
   simulate:
     cmd: python -m stages.simulate --params params.yaml --out data/raw
