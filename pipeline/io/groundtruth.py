@@ -1,7 +1,6 @@
 """Synthetic ground truth files (``<seq>/groundtruth/``), evaluation only.
 
-- ``lidar/<t_us>.label``: SemanticKITTI format, uint32 per point (lower 16 bits raw semantic id,
-  upper 16 bits object id), in the order of the matching ``lidar/<t_us>.bin``.
+- ``lidar/<t_us>.label``: SemanticKITTI format (``pipeline.io.semantickitti``), raw id + object id.
 - ``radar/<t_us>.png``: uint8 [azimuth, range bin] bitmask, 1 vehicle, 2 vegetation, 4 building.
 """
 
@@ -17,25 +16,6 @@ from pipeline.atomic import atomic_path
 from pipeline.errors import DataFormatError
 
 RADAR_BITS = {"vehicle": 1, "vegetation": 2, "building": 4}
-
-
-def write_label_file(path: str | Path, labels: np.ndarray) -> Path:
-    """Write SemanticKITTI labels (uint32 per point) atomically."""
-    with atomic_path(path) as tmp:
-        np.ascontiguousarray(labels, dtype="<u4").tofile(tmp)
-    return Path(path)
-
-
-def read_label_file(path: str | Path, num_points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(semantic raw id [N] uint16, object id [N] uint16); checks the count against ``num_points``."""
-    path = Path(path)
-    try:
-        raw = np.fromfile(path, dtype="<u4")
-    except FileNotFoundError:
-        raise DataFormatError(path, "file does not exist") from None
-    if num_points is not None and len(raw) != num_points:
-        raise DataFormatError(path, f"has {len(raw)} labels but the scan has {num_points} points")
-    return (raw & 0xFFFF).astype(np.uint16), (raw >> 16).astype(np.uint16)
 
 
 def write_radar_mask_png(path: str | Path, mask: np.ndarray, *, compress_level: int = 6) -> Path:

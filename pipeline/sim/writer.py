@@ -23,8 +23,9 @@ from pipeline.io.boreas import (
     write_lidar_bin,
     write_poses_csv,
 )
-from pipeline.io.groundtruth import write_label_file, write_radar_mask_png
+from pipeline.io.groundtruth import write_radar_mask_png
 from pipeline.io.radar_png import RadarScan, boreas_resolution_m, write_radar_png
+from pipeline.io.semantickitti import write_label
 from pipeline.sim.imu import simulate_imu
 from pipeline.sim.lidar import SWEEP_S as LIDAR_SWEEP_S
 from pipeline.sim.lidar import LidarModel, SceneAttrs, simulate_lidar
@@ -164,7 +165,7 @@ def write_sequence(world: World, world_lidar: MeshParts, world_radar: MeshParts,
     for t_s, t_us in zip(lidar_t, lidar_us, strict=True):
         pts, labels = sim.lidar_scan(lm, float(t_s))
         write_lidar_bin(root / "lidar" / f"{t_us}.bin", pts)
-        write_label_file(root / "groundtruth" / "lidar" / f"{t_us}.label", labels)
+        write_label(root / "groundtruth" / "lidar" / f"{t_us}.label", labels & 0xFFFF, labels >> 16)
         bar.update()
     res = boreas_resolution_m(int(radar_us[0])) if len(radar_us) else rm.resolution_m
     for t_s, t_us in zip(radar_t, radar_us, strict=True):
@@ -177,10 +178,9 @@ def write_sequence(world: World, world_lidar: MeshParts, world_radar: MeshParts,
         bar.update()
     bar.close()
     T_lidar_radar = np.linalg.inv(T_RADAR_LIDAR)
-    for name, t_s, t_us, Tbx, Rsl in (("lidar_poses.csv", lidar_t, lidar_us, None, np.eye(3)),
-                                      ("radar_poses.csv", radar_t, radar_us, T_lidar_radar, T_RADAR_LIDAR[:3, :3])):
+    for name, t_s, t_us, Tbx in (("lidar_poses.csv", lidar_t, lidar_us, None),
+                                 ("radar_poses.csv", radar_t, radar_us, T_lidar_radar)):
         T, vel, w, _ = body_rates(sim.drive, t_s, Tbx)
-        del Rsl
         write_poses_csv(root / "applanix" / name, pose_table(T, vel, w, t_us, world))
     imu = simulate_imu(sim.drive, np.linalg.inv(T_APPLANIX_LIDAR), sim.t0_us, sim.duration_s, sensors.imu_rate_hz,
                        sensors.gyro_bias_rps, sensors.gyro_noise_rps, sensors.gyro_scale_error,

@@ -1,0 +1,136 @@
+"""The simulated sequences in the real Boreas format: pyboreas reads them and agrees with us."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from pipeline.config import SimSequenceParams
+from pipeline.errors import ConfigError
+from pipeline.io.boreas import read_imu_csv, read_poses_csv
+from pipeline.io.radar_png import read_radar_png
+from pipeline.io.sequence import open_sequence
+
+
+def _seq(tiny_world, k=0):
+    return sorted(p for p in tiny_world.iterdir() if p.is_dir())[k]
+
+
+def test_pyboreas_reads_radar_lidar_poses(tiny_world):
+    from pyboreas.data.sequence import Sequence as PbSequence
+    from pyboreas.utils.radar import load_radar
+
+    root = _seq(tiny_world)
+    pb = PbSequence(str(tiny_world), [root.name])
+    ours = open_sequence(root)
+    assert len(pb.radar_frames) == len(ours.radar_times_us) > 10
+    assert len(pb.lidar_frames) == len(ours.lidar_times_us) > 30
+    ts, az, valid, fft, res = load_radar(str(ours.radar_path(3)))
+    scan = read_radar_png(ours.radar_path(3))
+    assert res == pytest.approx(0.04381)
+    np.testing.assert_array_equal(ts.reshape(-1), scan.azimuth_t_us)
+    np.testing.assert_allclose(az.reshape(-1), scan.azimuth_rad, atol=1e-6)
+    near = int(round(2.5 / res))
+    np.testing.assert_allclose(fft[:, near:], scan.power[:, near:] / 255.0, atol=1e-6)
+    # the middle azimuth carries the file-name time
+    assert scan.azimuth_t_us[len(scan.azimuth_t_us) // 2] == scan.t_us
+    for frames, table in ((pb.radar_frames, ours.radar_poses()), (pb.lidar_frames, ours.lidar_poses())):
+        T_ours = table.T_enu_sensor()
+        for i in (0, len(frames) // 2, len(frames) - 1):
+            np.testing.assert_allclose(frames[i].pose, T_ours[i], atol=1e-6)
+    # radar z axis points down in ENU (roll about pi), lidar z up
+    T_r = ours.radar_poses().T_enu_sensor()
+    assert np.all(T_r[:, 2, 2] < -0.99)
+    assert np.all(ours.lidar_poses().T_enu_sensor()[:, 2, 2] > 0.99)
+    pts = pb.lidar_frames[5].load_data()
+    assert pts.shape[1] == 6 and len(pts) == len(ours.lidar(5))
+
+
+def test_imu_agrees_with_poses(tiny_world):
+    root = _seq(tiny_world)
+    imu = read_imu_csv(root / "applanix" / "imu.csv")
+    poses = read_poses_csv(root / "applanix" / "lidar_poses.csv")
+    assert np.median(np.diff(imu.t_us)) <= 10_000  # >= 100 Hz
+    # applanix z is up: integrated gyro z matches the heading change of the lidar
+    sel = (imu.t_us >= poses.t_us[0]) & (imu.t_us <= poses.t_us[-1])
+    yaw_gyro = np.sum(imu.angvel_rps[sel, 2]) * np.median(np.diff(imu.t_us)) * 1e-6
+    yaw_pose = np.unwrap(poses.rpy_rad[:, 2])
+    assert yaw_gyro == pytest.approx(yaw_pose[-1] - yaw_pose[0], abs=0.02)
+    # at rest-ish the accelerometer measures gravity
+    assert np.median(imu.accel_mps2[:, 2]) == pytest.approx(9.8, abs=0.3)
+
+
+def test_eval_odom_zero_drift_on_ground_truth(tmp_path):
+    """Poses written by the simulator, read by pyboreas' own evaluation: GT as prediction gives 0 drift.
+
+    pyboreas needs segments up to 800 m, so this drive is poses only (no sensor simulation).
+    """
+    from pyboreas.eval.odometry import eval_odom
+
+    from pipeline.io.boreas import write_poses_csv
+    from pipeline.sim.trajectory import Drive, DriveStyle, body_rates, random_route
+    from pipeline.sim.world import build_world
+    from pipeline.sim.writer import T_RADAR_LIDAR, pose_table
+
+    world = build_world(5, 300.0)
+    rng = np.random.default_rng(0)
+    drive = Drive(world, random_route(world, rng, 950.0), rng, DriveStyle(), length_m=860.0)
+    t_s = np.arange(0.125, drive.duration_s - 0.2, 0.25)
+    t_us = 1_717_400_000_000_000 + np.round(t_s * 1e6).astype(np.int64)
+    T, vel, w, _ = body_rates(drive, t_s, np.linalg.inv(T_RADAR_LIDAR))
+    name = "boreas-2024-06-03-10-15"
+    table = pose_table(T, vel, w, t_us, world)
+    write_poses_csv(tmp_path / "gt" / name / "applanix" / "radar_poses.csv", table)
+    pred = tmp_path / "pred"
+    pred.mkdir()
+    # radar odometry is planar: the prediction is the GT pose flattened as pyboreas' 2-D mode does
+    from pipeline.io.boreas import rot_from_rpy
+
+    r, p, h = table.rpy_rad.T
+    T_2d = np.tile(np.eye(4), (len(t_us), 1, 1))
+    T_2d[:, :3, :3] = rot_from_rpy(np.round(r / np.pi) * np.pi, np.round(p / np.pi) * np.pi, h)
+    T_2d[:, :2, 3] = table.xyz_enu_m[:, :2]
+    T_vi = np.linalg.inv(T_2d)
+    rows = [f"{t} " + " ".join(f"{v:.9f}" for v in M[:3].reshape(-1)) for t, M in zip(t_us, T_vi, strict=True)]
+    (pred / f"{name}.txt").write_text("\n".join(rows) + "\n")
+    t_err, r_err = eval_odom(str(pred), str(tmp_path / "gt"), radar=True)
+    assert t_err == pytest.approx(0.0, abs=1e-3)
+    assert r_err == pytest.approx(0.0, abs=1e-4)
+    # and a drifting prediction is caught: scale the motion by 1 %
+    T_bad = T_2d.copy()
+    T_bad[:, :2, 3] = T_2d[0, :2, 3] + 1.01 * (T_2d[:, :2, 3] - T_2d[0, :2, 3])
+    rows = [f"{t} " + " ".join(f"{v:.9f}" for v in M[:3].reshape(-1))
+            for t, M in zip(t_us, np.linalg.inv(T_bad), strict=True)]
+    (pred / f"{name}.txt").write_text("\n".join(rows) + "\n")
+    t_bad, _ = eval_odom(str(pred), str(tmp_path / "gt"), radar=True)
+    assert t_bad > 0.5
+
+
+def test_invalid_params_stop_with_clear_error(tmp_path):
+    with pytest.raises(ValidationError, match="weather"):
+        SimSequenceParams(name="boreas-2024-06-03-10-15", seed=1, weather="hail")
+    with pytest.raises(ValidationError, match="route_length_m"):
+        SimSequenceParams(name="boreas-2024-06-03-10-15", seed=1, route_length_m=-5)
+    from stages.common import load_params
+
+    bad = tmp_path / "params.yaml"
+    bad.write_text("simulate:\n  sequences:\n    - {name: boreas-2024-06-03-10-15, seed: 1, weather: hail}\n")
+    with pytest.raises(ConfigError, match="weather"):
+        load_params(bad)
+
+
+def test_osm_has_buildings_in_utm(tiny_world, tiny_cfg):
+    import osmnx as ox
+
+    from pipeline.sim.dataset import city
+
+    gdf = ox.features_from_xml(tiny_world / "map.osm", tags={"building": True})
+    world = city(tiny_cfg.world_seed, tiny_cfg.world_size_m)
+    assert 0.85 * len(world.buildings) <= len(gdf) <= 1.15 * len(world.buildings)
+    utm = gdf.to_crs("EPSG:32617")
+    c = np.array([[g.centroid.x, g.centroid.y] for g in utm.geometry])
+    true = np.array([b.footprint.centroid.coords[0] for b in world.buildings]) + [world.origin.easting_m,
+                                                                                  world.origin.northing_m]
+    d = np.linalg.norm(c[:, None] - true[None], axis=2).min(1)
+    assert 0.5 < np.median(d) < 3.0  # offset like a real map, not exact and not far off

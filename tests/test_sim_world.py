@@ -1,0 +1,165 @@
+"""Geometry, ground truth, determinism and radar realism of the simulated world."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation, Slerp
+
+from pipeline.io.groundtruth import read_radar_mask_png
+from pipeline.io.semantickitti import read_label
+from pipeline.io.sequence import open_sequence
+
+STATIC = (50, 51, 71, 80)  # building, fence, trunk, pole
+
+
+def _seq(tiny_world, k=0):
+    return open_sequence(sorted(p for p in tiny_world.iterdir() if p.is_dir())[k])
+
+
+def _interp_poses(table, t_us):
+    """T_enu_sensor at arbitrary times by linear/slerp interpolation of the pose table."""
+    T = table.T_enu_sensor()
+    slerp = Slerp(table.t_us.astype(np.float64), Rotation.from_matrix(T[:, :3, :3]))
+    t = np.clip(t_us, table.t_us[0], table.t_us[-1]).astype(np.float64)
+    out = np.tile(np.eye(4), (len(t), 1, 1))
+    out[:, :3, :3] = slerp(t).as_matrix()
+    for k in range(3):
+        out[:, k, 3] = np.interp(t, table.t_us, T[:, k, 3])
+    return out
+
+
+def _lidar_enu(seq, i, static_only=True):
+    pts = seq.lidar(i)
+    sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[i]}.label", len(pts))
+    keep = np.isin(sem, STATIC) if static_only else np.ones(len(pts), bool)
+    t_us = seq.lidar_times_us[i] + np.round(pts[keep, 5].astype(np.float64) * 1e6).astype(np.int64)
+    T = _interp_poses(seq.lidar_poses(), t_us)
+    return np.einsum("nij,nj->ni", T[:, :3, :3], pts[keep, :3]) + T[:, :3, 3], sem[keep]
+
+
+def _point_to_plane(a, b, k=8):
+    """Median distance of points a to the local planes of cloud b (k nearest neighbours within 1 m)."""
+    tree = cKDTree(b)
+    d, idx = tree.query(a, k=k)
+    ok = d[:, -1] < 1.0
+    nb = b[idx[ok]]
+    c = nb - nb.mean(1, keepdims=True)
+    _, _, vt = np.linalg.svd(c, full_matrices=False)
+    n = vt[:, -1]
+    return float(np.median(np.abs(np.sum((a[ok] - nb.mean(1)) * n, axis=1)))), int(ok.sum())
+
+
+def test_lidar_scans_one_second_apart_align(tiny_world):
+    seq = _seq(tiny_world)
+    a, _ = _lidar_enu(seq, 5)
+    b, _ = _lidar_enu(seq, 15)
+    med, n = _point_to_plane(a, b)
+    assert n > 200
+    assert med < 0.1
+    # without per-point motion compensation the same check fails (the car moves during the sweep)
+    pts = seq.lidar(5)
+    sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[5]}.label", len(pts))
+    T0 = seq.lidar_poses().T_enu_sensor()[5]
+    raw = pts[np.isin(sem, STATIC), :3] @ T0[:3, :3].T + T0[:3, 3]
+    speed = np.linalg.norm(seq.lidar_poses().vel_enu_mps[5])
+    if speed > 3.0:
+        assert _point_to_plane(raw, b)[0] > med
+
+
+def test_radar_building_bins_align_with_lidar_through_calibration(tiny_world):
+    seq = _seq(tiny_world)
+    T_rl = seq.T_radar_lidar()
+    i = 8
+    scan = seq.radar(i)
+    gt = read_radar_mask_png(seq.root / "groundtruth" / "radar" / f"{scan.t_us}.png")
+    power = np.where((gt & 4) > 0, scan.power.astype(np.int64), -1)
+    power[:, : int(3.0 / scan.resolution_m)] = -1
+    rows = np.flatnonzero(power.max(1) > 0)
+    cols = power[rows].argmax(1)
+    r = (cols + 0.5) * scan.resolution_m
+    az = scan.azimuth_rad[rows]
+    p_radar = np.column_stack([r * np.cos(az), r * np.sin(az), np.zeros_like(r)])
+    T = _interp_poses(seq.radar_poses(), scan.azimuth_t_us[rows])
+    p_enu = np.einsum("nij,nj->ni", T[:, :3, :3], p_radar) + T[:, :3, 3]
+    # lidar building points at the nearest lidar scan, moved into ENU through the radar pose and T_radar_lidar
+    j = int(np.argmin(np.abs(seq.lidar_times_us - scan.t_us)))
+    pts = seq.lidar(j)
+    sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[j]}.label", len(pts))
+    sel = sem == 50
+    t_us = seq.lidar_times_us[j] + np.round(pts[sel, 5].astype(np.float64) * 1e6).astype(np.int64)
+    T_er = _interp_poses(seq.radar_poses(), t_us) @ T_rl
+    q = np.einsum("nij,nj->ni", T_er[:, :3, :3], pts[sel, :3]) + T_er[:, :3, 3]
+    d, _ = cKDTree(q[:, :2]).query(p_enu[:, :2])
+    assert len(rows) > 20
+    assert np.median(d) < 0.3
+
+
+def test_ground_truth_is_consistent(tiny_world, tiny_cfg):
+    from shapely import distance, points
+    from shapely.ops import unary_union
+
+    from pipeline.sim.dataset import city
+
+    world = city(tiny_cfg.world_seed, tiny_cfg.world_size_m)
+    walls = unary_union([b.footprint.exterior for b in world.buildings])
+    seq = _seq(tiny_world)
+    off = np.array([world.origin.easting_m, world.origin.northing_m, world.origin.altitude_m])
+    xyz, sem = _lidar_enu(seq, 10, static_only=False)
+    bld = xyz[sem == 50] - off
+    assert len(bld) > 100
+    d = distance(walls, points(bld[:, :2]))
+    assert np.percentile(d, 95) < 0.15
+    other = xyz[np.isin(sem, (40, 48, 72))] - off
+    assert np.median(distance(walls, points(other[::10, :2]))) > 1.0
+    scan = seq.radar(6)
+    gt = read_radar_mask_png(seq.root / "groundtruth" / "radar" / f"{scan.t_us}.png")
+    a, b = np.nonzero(gt & 4)
+    r = (b + 0.5) * scan.resolution_m
+    T = _interp_poses(seq.radar_poses(), scan.azimuth_t_us[a])
+    az = scan.azimuth_rad[a]
+    p = np.einsum("nij,nj->ni", T[:, :3, :3], np.column_stack([r * np.cos(az), r * np.sin(az), 0 * r])) + T[:, :3, 3]
+    d = distance(walls, points(p[:, :2] - off[:2]))
+    assert np.percentile(d, 90) < 0.3 + 0.5 * np.deg2rad(tiny_cfg.radar.horizontal_beam_deg) * r.max()
+
+
+def test_same_seed_same_bytes_other_seed_differs(tmp_path, tiny_cfg):
+    from pipeline.sim import simulate_sequence
+
+    seq = tiny_cfg.sequences[0].model_copy(update={"route_length_m": 3.0})
+    out = [simulate_sequence(tiny_cfg, s, tmp_path / n, progress=False)
+           for n, s in (("a", seq), ("b", seq), ("c", seq.model_copy(update={"seed": 999})))]
+    files = sorted(p.relative_to(out[0]) for p in out[0].rglob("*") if p.is_file())
+    assert len(files) > 20
+    for f in files:
+        assert (out[0] / f).read_bytes() == (out[1] / f).read_bytes(), f
+    lid = sorted((out[0] / "lidar").iterdir())[0]
+    other = sorted((out[2] / "lidar").iterdir())[0]
+    assert lid.read_bytes() != other.read_bytes()
+    from pipeline.sim.world import build_world
+
+    w1, w2 = build_world(1, 250.0), build_world(2, 250.0)
+    assert len(w1.buildings) != len(w2.buildings) or not np.allclose(w1.streets.nodes_xy, w2.streets.nodes_xy)
+
+
+def test_radar_is_harder_than_lidar(tiny_cfg):
+    """Bright radar bins include noise; vegetation fluctuates between scans more than buildings."""
+    from pipeline.sim.dataset import city, city_parts, sensors_from
+    from pipeline.sim.writer import DriveSim, SequenceSpec
+
+    w = city(tiny_cfg.world_seed, tiny_cfg.world_size_m)
+    lid, rad = city_parts(tiny_cfg.world_seed, tiny_cfg.world_size_m, 1.0)
+    sim = DriveSim(w, lid, rad, SequenceSpec("boreas-2024-06-03-10-15", 100, 10.0, "clear", 1.0, 1.0))
+    model = sensors_from(tiny_cfg).radar
+    # the ego car is at rest at the start: two scans from the same place
+    p1, g1 = sim.radar_scan(model, 0.0)
+    p2, g2 = sim.radar_scan(model, 0.0)
+    near = int(3.0 / model.resolution_m)
+    bright = p1[:, near:] > 110
+    noise_share = float(np.mean(g1[:, near:][bright] == 0))
+    assert 0.05 < noise_share < 0.9
+    diff = np.abs(p1.astype(float) - p2.astype(float))
+    veg = ((g1 & 2) > 0) & ((g2 & 2) > 0) & ((g1 & 4) == 0)
+    bld = ((g1 & 4) > 0) & ((g2 & 4) > 0) & ((g1 & 2) == 0)
+    assert veg.sum() > 50 and bld.sum() > 50
+    assert diff[veg].mean() > 1.3 * diff[bld].mean()
