@@ -11,6 +11,7 @@ from pipeline.io.semantickitti import read_label
 from pipeline.io.sequence import open_sequence
 
 STATIC = (50, 51, 71, 80)  # building, fence, trunk, pole
+BUILDING_CLASS = (50, 51)  # SemanticKITTI building and fence: the building class (SPEC §1)
 
 
 def _seq(tiny_world, k=0):
@@ -38,8 +39,11 @@ def _lidar_enu(seq, i, static_only=True):
     return np.einsum("nij,nj->ni", T[:, :3, :3], pts[keep, :3]) + T[:, :3, 3], sem[keep]
 
 
-def _point_to_plane(a, b, k=8):
-    """Median distance of points a to the local planes of cloud b (k nearest neighbours within 1 m)."""
+def _plane_residuals(a, b, k=8):
+    """Distances of points a to the local planes of cloud b (k nearest neighbours within 1 m).
+
+    Returns (|residual| [M], plane normal [M, 3]) for the M points of a that have such a plane.
+    """
     tree = cKDTree(b)
     d, idx = tree.query(a, k=k)
     ok = d[:, -1] < 1.0
@@ -47,24 +51,39 @@ def _point_to_plane(a, b, k=8):
     c = nb - nb.mean(1, keepdims=True)
     _, _, vt = np.linalg.svd(c, full_matrices=False)
     n = vt[:, -1]
-    return float(np.median(np.abs(np.sum((a[ok] - nb.mean(1)) * n, axis=1)))), int(ok.sum())
+    return np.abs(np.sum((a[ok] - nb.mean(1)) * n, axis=1)), n
+
+
+def _point_to_plane(a, b, k=8):
+    """Median point-to-plane distance of a to b and the number of points it is taken over."""
+    res, _ = _plane_residuals(a, b, k)
+    return float(np.median(res)), len(res)
 
 
 def test_lidar_scans_one_second_apart_align(tiny_world):
     seq = _seq(tiny_world)
-    a, _ = _lidar_enu(seq, 5)
-    b, _ = _lidar_enu(seq, 15)
+    i, j = 30, 40  # 1 s apart, while the ego car drives (> 3 m/s), so motion distortion matters
+    speed = np.linalg.norm(seq.lidar_poses().vel_enu_mps[i])
+    assert speed > 3.0
+    assert seq.lidar_times_us[j] - seq.lidar_times_us[i] == 1_000_000
+    a, _ = _lidar_enu(seq, i)
+    b, _ = _lidar_enu(seq, j)
     med, n = _point_to_plane(a, b)
     assert n > 200
     assert med < 0.1
     # without per-point motion compensation the same check fails (the car moves during the sweep)
-    pts = seq.lidar(5)
-    sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[5]}.label", len(pts))
-    T0 = seq.lidar_poses().T_enu_sensor()[5]
+    pts = seq.lidar(i)
+    sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[i]}.label", len(pts))
+    T0 = seq.lidar_poses().T_enu_sensor()[i]
     raw = pts[np.isin(sem, STATIC), :3] @ T0[:3, :3].T + T0[:3, 3]
-    speed = np.linalg.norm(seq.lidar_poses().vel_enu_mps[5])
-    if speed > 3.0:
-        assert _point_to_plane(raw, b)[0] > med
+    # on surfaces facing the direction of travel, where the distortion (speed x time offset) shows
+    heading = seq.lidar_poses().vel_enu_mps[i] / speed
+    res_c, n_c = _plane_residuals(a, b)
+    res_r, n_r = _plane_residuals(raw, b)
+    facing_c, facing_r = np.abs(n_c @ heading) > 0.7, np.abs(n_r @ heading) > 0.7
+    assert facing_c.sum() > 50 and facing_r.sum() > 50
+    assert np.median(res_c[facing_c]) < 0.1
+    assert np.median(res_r[facing_r]) > 1.5 * np.median(res_c[facing_c])
 
 
 def test_radar_building_bins_align_with_lidar_through_calibration(tiny_world):
@@ -86,7 +105,7 @@ def test_radar_building_bins_align_with_lidar_through_calibration(tiny_world):
     j = int(np.argmin(np.abs(seq.lidar_times_us - scan.t_us)))
     pts = seq.lidar(j)
     sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[j]}.label", len(pts))
-    sel = sem == 50
+    sel = np.isin(sem, BUILDING_CLASS)
     t_us = seq.lidar_times_us[j] + np.round(pts[sel, 5].astype(np.float64) * 1e6).astype(np.int64)
     T_er = _interp_poses(seq.radar_poses(), t_us) @ T_rl
     q = np.einsum("nij,nj->ni", T_er[:, :3, :3], pts[sel, :3]) + T_er[:, :3, 3]
@@ -97,16 +116,16 @@ def test_radar_building_bins_align_with_lidar_through_calibration(tiny_world):
 
 def test_ground_truth_is_consistent(tiny_world, tiny_cfg):
     from shapely import distance, points
-    from shapely.ops import unary_union
 
     from pipeline.sim.dataset import city
+    from pipeline.sim.world import building_class_outlines
 
     world = city(tiny_cfg.world_seed, tiny_cfg.world_size_m)
-    walls = unary_union([b.footprint.exterior for b in world.buildings])
+    walls = building_class_outlines(world)  # building walls and fences
     seq = _seq(tiny_world)
     off = np.array([world.origin.easting_m, world.origin.northing_m, world.origin.altitude_m])
     xyz, sem = _lidar_enu(seq, 10, static_only=False)
-    bld = xyz[sem == 50] - off
+    bld = xyz[np.isin(sem, BUILDING_CLASS)] - off
     assert len(bld) > 100
     d = distance(walls, points(bld[:, :2]))
     assert np.percentile(d, 95) < 0.15
@@ -120,7 +139,14 @@ def test_ground_truth_is_consistent(tiny_world, tiny_cfg):
     az = scan.azimuth_rad[a]
     p = np.einsum("nij,nj->ni", T[:, :3, :3], np.column_stack([r * np.cos(az), r * np.sin(az), 0 * r])) + T[:, :3, 3]
     d = distance(walls, points(p[:, :2] - off[:2]))
-    assert np.percentile(d, 90) < 0.3 + 0.5 * np.deg2rad(tiny_cfg.radar.horizontal_beam_deg) * r.max()
+    # every labelled bin is within the -3 dB beam (half width bw/2 at range r) and one range cell of a wall
+    bound = 0.1 + 0.5 * np.deg2rad(tiny_cfg.radar.horizontal_beam_deg) * r
+    assert len(a) > 100
+    assert np.mean(d <= bound) > 0.98
+    # and the check can fail: the same bins with the azimuth convention mirrored miss the walls
+    q = np.column_stack([r * np.cos(-az), r * np.sin(-az), 0 * r])
+    p_m = np.einsum("nij,nj->ni", T[:, :3, :3], q) + T[:, :3, 3]
+    assert np.mean(distance(walls, points(p_m[:, :2] - off[:2])) <= bound) < 0.5
 
 
 def test_same_seed_same_bytes_other_seed_differs(tmp_path, tiny_cfg):

@@ -71,6 +71,8 @@ def _azimuth_kernel() -> np.ndarray:
 
 RANGE_KERNEL = _range_kernel()
 AZIMUTH_KERNEL = _azimuth_kernel()
+# ground truth covers the range resolution cell: bins within the -3 dB main lobe of the range PSF
+GT_RANGE_HALF_BINS = int(np.max(np.abs(np.arange(-24, 25))[RANGE_KERNEL >= 0.5 * RANGE_KERNEL.max()]))
 
 
 def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs, dynamic: SceneAttrs,
@@ -127,6 +129,10 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
             masks[k, flat[sel]] = True
 
     atten = WEATHER_RADAR[weather]
+    # Speckle, the dominant scatterer of a hard surface and multipath are set by the geometry: a radar
+    # that has not moved sees them unchanged, so they draw from a generator seeded by the pose. Foliage
+    # (moving leaves), thermal noise and saturation draw from ``rng`` and change every sweep.
+    geo = np.random.default_rng(_pose_seed(T_w_radar))
     dist, hit, cls, mat, cos_inc = cast(o_w, d_w)
     pen = hit & RADAR_PENETRABLE[mat]
     hard = hit & ~pen
@@ -138,7 +144,7 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
         return g_ * 10 ** (db / 10)
 
     # hard surfaces: one return each, mildly fluctuating (a dominant scatterer)
-    p_hard = surface_power(dist[hard], mat[hard], cos_inc[hard], g[hard]) * rng.gamma(6.0, 1 / 6.0, int(hard.sum()))
+    p_hard = surface_power(dist[hard], mat[hard], cos_inc[hard], g[hard]) * geo.gamma(6.0, 1 / 6.0, int(hard.sum()))
     deposit(row[hard], dist[hard], p_hard, RADAR_BIT[cls[hard]], in_beam[hard])
     # vegetation: a solid mass from entry to exit with strongly fluctuating returns, then what lies behind
     iv = np.flatnonzero(pen)
@@ -169,20 +175,21 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     strong = img > 10 ** (-1.5)
     ra, rb = np.nonzero(strong)
     if len(ra):
-        pick = rng.random(len(ra)) < 0.25
+        pick = geo.random(len(ra)) < 0.25
         ra, rb = ra[pick], rb[pick]
         pv = img[ra, rb]
         gb = 2 * rb
         ok = gb < R
         np.add.at(img, (ra[ok], gb[ok]), pv[ok] * 10 ** (-1.8))
-        extra = (rng.uniform(3, 25, len(ra)) / res).astype(np.int64)
+        extra = (geo.uniform(3, 25, len(ra)) / res).astype(np.int64)
         gb = rb + extra
         ok = gb < R
-        np.add.at(img, ((ra[ok] + rng.integers(-2, 3, int(ok.sum()))) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
+        np.add.at(img, ((ra[ok] + geo.integers(-2, 3, int(ok.sum()))) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
     img = convolve1d(img, RANGE_KERNEL, axis=1, mode="constant")
     img = convolve1d(img, AZIMUTH_KERNEL, axis=0, mode="wrap")
-    # speckle on everything the radar receives, plus a noise floor rising at short range
-    img *= rng.exponential(1.0, img.shape) * 0.5 + 0.5
+    # speckle on everything the radar receives (fixed for a fixed geometry), plus thermal noise rising at
+    # short range (new every sweep)
+    img *= geo.exponential(1.0, img.shape) * 0.5 + 0.5
     r_m = (np.arange(R) + 0.5) * res
     floor = 10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))
     img += floor[None] * rng.exponential(1.0, img.shape)
@@ -196,4 +203,20 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     db = 10 * np.log10(img)
     out = np.clip(np.round((db - DB_ZERO) / DB_PER_LEVEL), 0, 255).astype(np.uint8)
     gt = (masks[0] * 1 + masks[1] * 2 + masks[2] * 4).astype(np.uint8).reshape(A, R)
-    return out, gt
+    return out, _dilate_range(gt, GT_RANGE_HALF_BINS)
+
+
+def _pose_seed(T_w_radar: np.ndarray) -> list[int]:
+    """Seed from the sweep's poses quantised to 1 mm and 0.1 mrad (the same geometry, the same seed)."""
+    mid = T_w_radar[len(T_w_radar) // 2]
+    q = np.concatenate([np.round(mid[:3, 3] * 1000), np.round(mid[:3, :3].reshape(-1) * 10000)])
+    return [int(v) & 0xFFFFFFFF for v in q.astype(np.int64)]
+
+
+def _dilate_range(gt: np.ndarray, half: int) -> np.ndarray:
+    """OR each bin's bits over +-``half`` range bins (a target fills its whole range resolution cell)."""
+    out = gt.copy()
+    for k in range(1, half + 1):
+        out[:, k:] |= gt[:, :-k]
+        out[:, :-k] |= gt[:, k:]
+    return out

@@ -293,3 +293,22 @@ def _add_fence(world: World, rng: np.random.Generator, center: np.ndarray, yaw: 
 
 def street_centerline(world: World, a: int, b: int) -> LineString:
     return LineString([world.streets.nodes_xy[a], world.streets.nodes_xy[b]])
+
+
+def box_footprint(bx: BoxObject) -> Polygon:
+    """The xy outline of an oriented box (world frame)."""
+    lx, ly = bx.size_m[0] / 2, bx.size_m[1] / 2
+    fp = affinity.rotate(box(-lx, -ly, lx, ly), bx.yaw_rad, origin=(0, 0), use_radians=True)
+    return affinity.translate(fp, float(bx.center_xy[0]), float(bx.center_xy[1]))
+
+
+def building_class_outlines(world: World):
+    """Outlines (shapely lines, world xy) of every structure of the building class: walls and fences.
+
+    The four-class taxonomy maps SemanticKITTI building (50) and fence (51) to building (SPEC §1).
+    """
+    from shapely.ops import unary_union
+
+    rings = [b.footprint.exterior for b in world.buildings]
+    rings += [box_footprint(bx).exterior for bx in world.boxes if bx.raw_class == 51]
+    return unary_union(rings)
