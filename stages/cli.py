@@ -25,6 +25,7 @@ def _root() -> None:
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
     ("simulate", "simulate"),
+    ("preview", "preview"),
 ]
 
 for _name, _module in STAGES:

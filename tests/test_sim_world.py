@@ -139,8 +139,11 @@ def test_ground_truth_is_consistent(tiny_world, tiny_cfg):
     az = scan.azimuth_rad[a]
     p = np.einsum("nij,nj->ni", T[:, :3, :3], np.column_stack([r * np.cos(az), r * np.sin(az), 0 * r])) + T[:, :3, 3]
     d = distance(walls, points(p[:, :2] - off[:2]))
-    # every labelled bin is within the -3 dB beam (half width bw/2 at range r) and one range cell of a wall
-    bound = 0.1 + 0.5 * np.deg2rad(tiny_cfg.radar.horizontal_beam_deg) * r
+    # every labelled bin is within a range cell of a wall inside the -3 dB beam (half width bw/2), widened
+    # by half the angular sliver one beam ray stands for (rays span +-bw, rays_horizontal of them)
+    bw = np.deg2rad(tiny_cfg.radar.horizontal_beam_deg)
+    sliver = 2 * bw / (tiny_cfg.radar.rays_horizontal - 1)
+    bound = 0.1 + np.tan(bw / 2 + sliver / 2) * r
     assert len(a) > 100
     assert np.mean(d <= bound) > 0.98
     # and the check can fail: the same bins with the azimuth convention mirrored miss the walls
@@ -175,17 +178,24 @@ def test_radar_is_harder_than_lidar(tiny_cfg):
 
     w = city(tiny_cfg.world_seed, tiny_cfg.world_size_m)
     lid, rad = city_parts(tiny_cfg.world_seed, tiny_cfg.world_size_m, 1.0)
-    sim = DriveSim(w, lid, rad, SequenceSpec("boreas-2024-06-03-10-15", 100, 10.0, "clear", 1.0, 1.0))
     model = sensors_from(tiny_cfg).radar
-    # the ego car is at rest at the start: two scans from the same place
-    p1, g1 = sim.radar_scan(model, 0.0)
-    p2, g2 = sim.radar_scan(model, 0.0)
     near = int(3.0 / model.resolution_m)
-    bright = p1[:, near:] > 110
-    noise_share = float(np.mean(g1[:, near:][bright] == 0))
-    assert 0.05 < noise_share < 0.9
-    diff = np.abs(p1.astype(float) - p2.astype(float))
-    veg = ((g1 & 2) > 0) & ((g2 & 2) > 0) & ((g1 & 4) == 0)
-    bld = ((g1 & 4) > 0) & ((g2 & 4) > 0) & ((g1 & 2) == 0)
-    assert veg.sum() > 50 and bld.sum() > 50
-    assert diff[veg].mean() > 1.3 * diff[bld].mean()
+    noise, diff_veg, diff_bld = [], [], []
+    for seed in (100, 101, 102):  # three starting places, pooled
+        sim = DriveSim(w, lid, rad, SequenceSpec("boreas-2024-06-03-10-15", seed, 10.0, "clear", 1.0, 1.0))
+        # the ego car is at rest at the start: two scans from the same place
+        p1, g1 = sim.radar_scan(model, 0.0)
+        p2, g2 = sim.radar_scan(model, 0.0)
+        bright = p1[:, near:] > 110
+        noise.append(g1[:, near:][bright] == 0)
+        diff = np.abs(p1.astype(float) - p2.astype(float))
+        veg = ((g1 & 2) > 0) & ((g2 & 2) > 0) & ((g1 & 4) == 0)
+        bld = ((g1 & 4) > 0) & ((g2 & 4) > 0) & ((g1 & 2) == 0)
+        diff_veg.append(diff[veg])
+        diff_bld.append(diff[bld])
+    noise, diff_veg, diff_bld = (np.concatenate(v) for v in (noise, diff_veg, diff_bld))
+    # most bright bins are real structure, a measurable minority is noise (side lobes, ghosts, speckle)
+    assert len(noise) > 1000
+    assert 0.05 < float(np.mean(noise)) < 0.5
+    assert len(diff_veg) > 500 and len(diff_bld) > 500
+    assert diff_veg.mean() > 1.3 * diff_bld.mean()

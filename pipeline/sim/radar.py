@@ -23,9 +23,11 @@ from pipeline.sim.meshes import RADAR_BIT, RADAR_PENETRABLE, RADAR_REFLECTIVITY_
 from pipeline.sim.raycast import nearest_of
 
 SWEEP_S = 0.25
-NOISE_DB = -47.0  # noise floor at long range, relative to a 0 dB target at 10 m
-DB_ZERO = -58.0  # dB mapped to 0
-DB_PER_LEVEL = 0.33  # dB per uint8 level (255 levels span ~84 dB)
+NOISE_DB = -62.0  # noise floor at long range, relative to a 0 dB target at 10 m
+NOISE_LOOKS = 8.0  # the receiver averages this many looks per bin: noise power ~ Gamma(looks) / looks
+DB_ZERO = -82.0  # dB mapped to 0 (the far noise floor sits near level 40)
+DB_PER_LEVEL = 0.5  # dB per uint8 level, as Navtech's 0.5 dB power steps
+MAX_SMEAR_M = 2.5  # longest range extent of one ray's footprint on an oblique surface
 VEG_ATTEN_DB_PER_M = 3.0  # two-way loss through foliage
 # weather -> two-way attenuation dB/m (rain and snow change the radar little)
 WEATHER_RADAR = {"clear": 0.0, "rain": 0.004, "snow": 0.003, "fog": 0.0005}
@@ -55,17 +57,17 @@ class RadarModel:
 
 
 def _range_kernel() -> np.ndarray:
-    """Range point-spread: main lobe about 2 bins wide, side lobes near -28 dB decaying outwards."""
+    """Range point-spread: main lobe about 2 bins wide, side lobes near -38 dB decaying outwards."""
     k = np.arange(-24, 25)
     main = np.exp(-0.5 * (k / 0.9) ** 2)
-    side = 10 ** (-2.8 - 0.05 * np.abs(k)) * (np.abs(k) >= 3) * (0.6 + 0.4 * np.cos(np.pi * k / 2.5) ** 2)
+    side = 10 ** (-3.8 - 0.05 * np.abs(k)) * (np.abs(k) >= 3) * (0.6 + 0.4 * np.cos(np.pi * k / 2.5) ** 2)
     return main + side
 
 
 def _azimuth_kernel() -> np.ndarray:
     k = np.arange(-8, 9)
     main = np.exp(-0.5 * (k / 0.7) ** 2)
-    side = 10 ** (-2.5 - 0.06 * np.abs(k)) * (np.abs(k) >= 2)
+    side = 10 ** (-3.6 - 0.06 * np.abs(k)) * (np.abs(k) >= 2)
     return main + side
 
 
@@ -143,9 +145,19 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
         db = refl + spec - 20 * np.log10(np.maximum(r_m, 1.0) / 10.0) - atten * r_m
         return g_ * 10 ** (db / 10)
 
-    # hard surfaces: one return each, mildly fluctuating (a dominant scatterer)
-    p_hard = surface_power(dist[hard], mat[hard], cos_inc[hard], g[hard]) * geo.gamma(6.0, 1 / 6.0, int(hard.sum()))
-    deposit(row[hard], dist[hard], p_hard, RADAR_BIT[cls[hard]], in_beam[hard])
+    # hard surfaces: each ray stands for a sliver of the beam (its share of the beam width); on an oblique
+    # surface that sliver covers a range interval r * spacing * tan(incidence), filled evenly so walls seen
+    # at grazing angles come out as continuous lines; mildly fluctuating power (a dominant scatterer)
+    ih = np.flatnonzero(hard)
+    spacing = (2 * bw / (nh - 1)) if nh > 1 else bw
+    tan_inc = np.sqrt(np.maximum(1 - cos_inc[ih] ** 2, 0)) / np.maximum(cos_inc[ih], 1e-3)
+    ext = np.minimum(dist[ih] * spacing * tan_inc, MAX_SMEAR_M)
+    n_s = np.maximum(1, np.round(ext / res).astype(np.int64))
+    rep = np.repeat(np.arange(len(ih)), n_s)
+    offs = np.arange(len(rep)) - np.repeat(np.cumsum(n_s) - n_s, n_s)
+    r_s = dist[ih][rep] + (offs - (n_s[rep] - 1) / 2) * res
+    p_hard = surface_power(dist[ih], mat[ih], cos_inc[ih], g[ih]) * geo.gamma(6.0, 1 / 6.0, len(ih)) / n_s
+    deposit(row[ih][rep], r_s, p_hard[rep], RADAR_BIT[cls[ih]][rep], in_beam[ih][rep])
     # vegetation: a solid mass from entry to exit with strongly fluctuating returns, then what lies behind
     iv = np.flatnonzero(pen)
     if len(iv):
@@ -159,7 +171,7 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
         r_in = entry[rep] + offs * res
         base = surface_power(entry, mat[iv], np.full(len(iv), 0.6), g[iv])[rep]
         depth = offs * res
-        p_veg = base * 10 ** (-VEG_ATTEN_DB_PER_M * depth / 10) * 0.12 * rng.exponential(1.0, len(rep))
+        p_veg = base * 10 ** (-VEG_ATTEN_DB_PER_M * depth / 10) * 0.3 * rng.exponential(1.0, len(rep))
         p_veg *= (rng.random(len(rep)) > 0.25)
         deposit(row[iv][rep], r_in, p_veg, np.full(len(rep), 2, np.int64), in_beam[iv][rep])
         # partly penetrated: the next surface behind the canopy, attenuated by the chord
@@ -172,7 +184,7 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
 
     img = power.reshape(A, R)
     # multipath ghosts behind strong reflectors: double bounce (2r) and a side-wall path (r + extra)
-    strong = img > 10 ** (-1.5)
+    strong = img > 10 ** ((NOISE_DB + 32) / 10)
     ra, rb = np.nonzero(strong)
     if len(ra):
         pick = geo.random(len(ra)) < 0.25
@@ -192,12 +204,12 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     img *= geo.exponential(1.0, img.shape) * 0.5 + 0.5
     r_m = (np.arange(R) + 0.5) * res
     floor = 10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))
-    img += floor[None] * rng.exponential(1.0, img.shape)
+    img += floor[None] * rng.gamma(NOISE_LOOKS, 1 / NOISE_LOOKS, img.shape)
     # receiver saturation: an occasional streak of bright azimuths
     if rng.random() < 0.15:
         a0 = int(rng.integers(A))
         w = int(rng.integers(1, 4))
-        img[np.arange(a0, a0 + w) % A] += 10 ** (-1.0) * (0.3 + np.exp(-r_m / 60.0))[None] * rng.uniform(0.5, 1.5)
+        img[np.arange(a0, a0 + w) % A] += 10 ** ((NOISE_DB + 37) / 10) * (0.3 + np.exp(-r_m / 60.0))[None] * rng.uniform(0.5, 1.5)
     # the sensor's own housing: a bright ring in the first bins
     img[:, : max(1, int(1.2 / res))] += 1.0
     db = 10 * np.log10(img)

@@ -27,12 +27,24 @@ class DriveStyle:
     height_m: float = 1.9
 
 
-def random_route(world: World, rng: np.random.Generator, length_m: float, start: int | None = None) -> list[int]:
-    """Node sequence of a walk on the street graph without U-turns, at least ``length_m`` long."""
+def random_route(world: World, rng: np.random.Generator, length_m: float, start: int | None = None,
+                 inner: bool = False) -> list[int]:
+    """Node sequence of a walk on the street graph without U-turns, at least ``length_m`` long.
+
+    ``inner`` keeps the walk off the city's boundary streets (they have buildings on one side only).
+    """
     g = world.streets
     nodes = g.nodes_xy
     nbrs = [g.neighbours(n) for n in range(len(nodes))]
-    cur = int(rng.integers(len(nodes))) if start is None else start
+    nx, ny = g.grid_shape
+    if inner and nx > 3 and ny > 3:
+        i, j = np.divmod(np.arange(len(nodes)), ny)
+        ok = (i > 0) & (i < nx - 1) & (j > 0) & (j < ny - 1)
+        nbrs = [[m for m in nb if ok[m]] or nb for nb in nbrs]
+        cand = np.flatnonzero(ok)
+        cur = int(cand[rng.integers(len(cand))]) if start is None else start
+    else:
+        cur = int(rng.integers(len(nodes))) if start is None else start
     route = [cur]
     total = 0.0
     prev = None

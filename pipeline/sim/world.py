@@ -223,14 +223,14 @@ def _populate_block(world: World, rng: np.random.Generator, curb: Polygon, veget
         # lots: walk along the side
         s = rng.uniform(2, 8)
         while s < length - 10:
-            width = rng.uniform(12, 32)
+            width = rng.uniform(10, 22) if rng.random() < 0.75 else rng.uniform(22, 34)
             if s + width > length - 4:
                 break
             depth = rng.uniform(10, 26)
             setback = rng.uniform(1.5, 9.0)
             mid = a + u * (s + width / 2) + inward * (SIDEWALK_M + setback)
             r = rng.random()
-            if r < 0.72:
+            if r < 0.8:
                 fp = _footprint(rng, width, depth)
                 fp = affinity.rotate(fp, yaw + rng.normal(0, 0.04), origin=(0, 0), use_radians=True)
                 fp = affinity.translate(fp, *mid)
@@ -263,7 +263,7 @@ def _populate_block(world: World, rng: np.random.Generator, curb: Polygon, veget
                     front = a + u * (s + width / 2) + inward * (SIDEWALK_M + 0.4)
                     _add_fence(world, rng, front, yaw, u, width * 0.9,
                                float(world.ground_z(*front)) + CURB_HEIGHT_M)
-            s += width + rng.uniform(1, 8)
+            s += width + rng.uniform(1, 5)
 
 
 def _pt(p: np.ndarray):

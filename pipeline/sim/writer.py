@@ -115,7 +115,7 @@ class DriveSim:
         ss = np.random.SeedSequence([spec.seed, 11])
         r_route, r_actor, self.r_lidar, self.r_radar, self.r_imu = (np.random.default_rng(s) for s in ss.spawn(5))
         self.world, self.spec = world, spec
-        route = random_route(world, r_route, spec.route_length_m + 120.0)
+        route = random_route(world, r_route, spec.route_length_m + 120.0, inner=True)
         self.drive = Drive(world, route, r_route, DriveStyle(), length_m=spec.route_length_m)
         self.duration_s = self.drive.duration_s
         self.actors: Actors = make_actors(world, r_actor, spec.traffic_density, self.duration_s)
