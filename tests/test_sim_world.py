@@ -62,7 +62,8 @@ def _point_to_plane(a, b, k=8):
 
 def test_lidar_scans_one_second_apart_align(tiny_world):
     seq = _seq(tiny_world)
-    i, j = 30, 40  # 1 s apart, while the ego car drives (> 3 m/s), so motion distortion matters
+    j = len(seq.lidar_times_us) - 2
+    i = j - 10  # 1 s apart, late in the drive when the ego car is fast (> 3 m/s): motion distortion matters
     speed = np.linalg.norm(seq.lidar_poses().vel_enu_mps[i])
     assert speed > 3.0
     assert seq.lidar_times_us[j] - seq.lidar_times_us[i] == 1_000_000

@@ -156,11 +156,17 @@ def _read_with_pillow(path: Path) -> np.ndarray:
         raise DataFormatError(path, f"not a readable PNG ({type(exc).__name__}: {exc})") from exc
 
 
-def write_radar_png(path: str | Path, scan: RadarScan, *, compress_level: int = 1) -> Path:
-    """Write ``scan`` as an 8-bit PNG at ``path`` (atomically)."""
+def write_radar_png(path: str | Path, scan: RadarScan, *, compress_level: int = 1,
+                    compress_type: int | None = None) -> Path:
+    """Write ``scan`` as an 8-bit PNG at ``path`` (atomically).
+
+    ``compress_type`` is a zlib strategy (e.g. ``zlib.Z_RLE``: about 3x faster on noisy radar
+    power at nearly the same size); None keeps zlib's default.
+    """
     img = encode_radar_image(scan)
     buf = io.BytesIO()
-    Image.fromarray(img).save(buf, format="PNG", compress_level=compress_level)
+    extra = {} if compress_type is None else {"compress_type": compress_type}
+    Image.fromarray(img).save(buf, format="PNG", compress_level=compress_level, **extra)
     with atomic_path(path) as tmp:
         tmp.write_bytes(buf.getvalue())
     return Path(path)

@@ -24,7 +24,7 @@ from pipeline.sim.raycast import nearest_of
 
 SWEEP_S = 0.25
 NOISE_DB = -62.0  # noise floor at long range, relative to a 0 dB target at 10 m
-NOISE_LOOKS = 8.0  # the receiver averages this many looks per bin: noise power ~ Gamma(looks) / looks
+NOISE_LOOKS = 24.0  # the receiver averages this many looks per bin: noise power ~ Gamma(looks) / looks
 DB_ZERO = -82.0  # dB mapped to 0 (the far noise floor sits near level 40)
 DB_PER_LEVEL = 0.5  # dB per uint8 level, as Navtech's 0.5 dB power steps
 MAX_SMEAR_M = 2.5  # longest range extent of one ray's footprint on an oblique surface
@@ -56,25 +56,29 @@ class RadarModel:
         return self.range_bins * self.resolution_m
 
 
-def _range_kernel() -> np.ndarray:
-    """Range point-spread: main lobe about 2 bins wide, side lobes near -38 dB decaying outwards."""
+def _range_kernel() -> tuple[np.ndarray, np.ndarray]:
+    """Range point-spread (main lobe about 2 bins wide; side lobes near -38 dB decaying outwards), as
+    (main lobe over +-3 bins, the rest over +-24 bins)."""
     k = np.arange(-24, 25)
     main = np.exp(-0.5 * (k / 0.9) ** 2)
     side = 10 ** (-3.8 - 0.05 * np.abs(k)) * (np.abs(k) >= 3) * (0.6 + 0.4 * np.cos(np.pi * k / 2.5) ** 2)
-    return main + side
+    return main[21:28], side + main * (np.abs(k) > 3)  # the sparse part carries the main lobe's far tail
 
 
-def _azimuth_kernel() -> np.ndarray:
+def _azimuth_kernel() -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth point-spread as (main lobe over +-2 rows, the rest over +-8 rows)."""
     k = np.arange(-8, 9)
     main = np.exp(-0.5 * (k / 0.7) ** 2)
     side = 10 ** (-3.6 - 0.06 * np.abs(k)) * (np.abs(k) >= 2)
-    return main + side
+    return main[6:11], side + main * (np.abs(k) > 2)
 
 
-RANGE_KERNEL = _range_kernel()
-AZIMUTH_KERNEL = _azimuth_kernel()
+RANGE_MAIN, RANGE_SIDE = _range_kernel()
+AZIMUTH_MAIN, AZIMUTH_SIDE = _azimuth_kernel()
+# side lobes are added only around bins this far above the noise floor (elsewhere they are > 10 dB under it)
+SIDE_LOBE_SOURCE_DB = 25.0
 # ground truth covers the range resolution cell: bins within the -3 dB main lobe of the range PSF
-GT_RANGE_HALF_BINS = int(np.max(np.abs(np.arange(-24, 25))[RANGE_KERNEL >= 0.5 * RANGE_KERNEL.max()]))
+GT_RANGE_HALF_BINS = int(np.max(np.abs(np.arange(-3, 4))[RANGE_MAIN >= 0.5 * RANGE_MAIN.max()]))
 
 
 def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs, dynamic: SceneAttrs,
@@ -197,25 +201,65 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
         gb = rb + extra
         ok = gb < R
         np.add.at(img, ((ra[ok] + geo.integers(-2, 3, int(ok.sum()))) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
-    img = convolve1d(img, RANGE_KERNEL, axis=1, mode="constant")
-    img = convolve1d(img, AZIMUTH_KERNEL, axis=0, mode="wrap")
+    img = _point_spread(img, 10 ** ((NOISE_DB + SIDE_LOBE_SOURCE_DB) / 10))
     # speckle on everything the radar receives (fixed for a fixed geometry), plus thermal noise rising at
-    # short range (new every sweep)
-    img *= geo.exponential(1.0, img.shape) * 0.5 + 0.5
+    # short range (new every sweep); both are windows into per-process banks of i.i.d. samples at a random
+    # offset (drawing 1.3 M gamma variates per sweep would dominate the run time)
+    speckle, thermal = _banks(A * R)
+    n = A * R
+    img *= speckle[int(geo.integers(len(speckle) - n)):][:n].reshape(A, R)
     r_m = (np.arange(R) + 0.5) * res
-    floor = 10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))
-    img += floor[None] * rng.gamma(NOISE_LOOKS, 1 / NOISE_LOOKS, img.shape)
+    floor = (10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))).astype(np.float32)
+    img += floor[None] * thermal[int(rng.integers(len(thermal) - n)):][:n].reshape(A, R)
     # receiver saturation: an occasional streak of bright azimuths
     if rng.random() < 0.15:
         a0 = int(rng.integers(A))
         w = int(rng.integers(1, 4))
-        img[np.arange(a0, a0 + w) % A] += 10 ** ((NOISE_DB + 37) / 10) * (0.3 + np.exp(-r_m / 60.0))[None] * rng.uniform(0.5, 1.5)
+        img[np.arange(a0, a0 + w) % A] += (10 ** ((NOISE_DB + 37) / 10) * (0.3 + np.exp(-r_m / 60.0))[None]
+                                           * rng.uniform(0.5, 1.5)).astype(np.float32)
     # the sensor's own housing: a bright ring in the first bins
     img[:, : max(1, int(1.2 / res))] += 1.0
-    db = 10 * np.log10(img)
-    out = np.clip(np.round((db - DB_ZERO) / DB_PER_LEVEL), 0, 255).astype(np.uint8)
+    lev = np.log10(img)
+    lev *= 10 / DB_PER_LEVEL
+    lev += 0.5 - DB_ZERO / DB_PER_LEVEL
+    out = np.clip(lev, 0, 255).astype(np.uint8)
     gt = (masks[0] * 1 + masks[1] * 2 + masks[2] * 4).astype(np.uint8).reshape(A, R)
     return out, _dilate_range(gt, GT_RANGE_HALF_BINS)
+
+
+def _point_spread(img: np.ndarray, side_source: float) -> np.ndarray:
+    """Blur [A, R] power by the main lobes (dense, short kernels) and add the range and azimuth side lobes
+    of the bins above ``side_source`` (sparse: few bins are strong enough for their side lobes to show)."""
+    A, R = img.shape
+    out = convolve1d(img.astype(np.float32), RANGE_MAIN.astype(np.float32), axis=1, mode="constant")
+    out = convolve1d(out, AZIMUTH_MAIN.astype(np.float32), axis=0, mode="wrap")
+    ra, rb = np.nonzero(img > side_source)
+    if len(ra):
+        v = img[ra, rb]
+        kr = np.flatnonzero(RANGE_SIDE) - len(RANGE_SIDE) // 2
+        cols = rb[:, None] + kr[None]
+        ok = (cols >= 0) & (cols < R)
+        flat = (ra[:, None] * R + cols)[ok]
+        w = (v[:, None] * RANGE_SIDE[RANGE_SIDE > 0][None])[ok]
+        ka = np.flatnonzero(AZIMUTH_SIDE) - len(AZIMUTH_SIDE) // 2
+        rows = (ra[:, None] + ka[None]) % A
+        flat = np.concatenate([flat, (rows * R + rb[:, None]).reshape(-1)])
+        w = np.concatenate([w, (v[:, None] * AZIMUTH_SIDE[AZIMUTH_SIDE > 0][None]).reshape(-1)])
+        out += np.bincount(flat, weights=w, minlength=A * R).reshape(A, R).astype(np.float32)
+    return out
+
+
+_BANKS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _banks(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(speckle gain, thermal noise) banks of 2n float32 samples, fixed per size (so runs are reproducible)."""
+    if n not in _BANKS:
+        rng = np.random.default_rng(np.random.SeedSequence([n, 77]))
+        speckle = (rng.exponential(1.0, 2 * n) * 0.5 + 0.5).astype(np.float32)
+        thermal = (rng.gamma(NOISE_LOOKS, 1 / NOISE_LOOKS, 2 * n)).astype(np.float32)
+        _BANKS[n] = (speckle, thermal)
+    return _BANKS[n]
 
 
 def _pose_seed(T_w_radar: np.ndarray) -> list[int]:

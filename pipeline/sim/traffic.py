@@ -97,6 +97,26 @@ def make_actors(world: World, rng: np.random.Generator, density: float, duration
     return Actors(static, movers, walkers)
 
 
+_TEMPLATES: dict[str, list[tuple[np.ndarray, str]]] = {}
+PEDESTRIAN_SIZE_M = np.array([0.45, 0.35, 1.7])
+
+
+def _template(kind: str) -> list[tuple[np.ndarray, str]]:
+    """Triangles of an actor kind in its own frame (at the origin, yaw 0, on z = 0), built once."""
+    if kind not in _TEMPLATES:
+        if kind == "pedestrian":
+            _TEMPLATES[kind] = [(box_tris(np.zeros(2), 0.0, PEDESTRIAN_SIZE_M, 0.15), "skin")]
+        else:
+            _TEMPLATES[kind] = vehicle_tris(np.zeros(2), 0.0, kind, 0.0)
+    return _TEMPLATES[kind]
+
+
+def _place(tris: np.ndarray, xy: np.ndarray, yaw: float, z: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return tris @ R.T + np.array([xy[0], xy[1], z])
+
+
 def dynamic_parts(world: World, actors: Actors, t_s: float, ego_xy: np.ndarray, clear_m: float = 7.0) -> MeshParts:
     """Meshes of the moving vehicles and walking pedestrians at sequence time ``t_s``.
 
@@ -110,12 +130,13 @@ def dynamic_parts(world: World, actors: Actors, t_s: float, ego_xy: np.ndarray, 
         if np.linalg.norm(xy[0] - ego_xy) < clear_m:
             continue
         z = float(world.ground_z(*xy[0]))
-        for tris, mat in vehicle_tris(xy[0], float(h[0]), m.kind, z):
-            parts.add(tris, VEHICLE_CLASS[m.kind], m.obj_id, mat)
+        for tris, mat in _template(m.kind):
+            parts.add(_place(tris, xy[0], float(h[0]), z), VEHICLE_CLASS[m.kind], m.obj_id, mat)
     for w in actors.walkers:
         d = (t_s + w.phase_s) * w.speed_mps % (2 * w.length_m)
         d = d if d < w.length_m else 2 * w.length_m - d
         c = w.start_xy + w.direction * d
-        parts.add(box_tris(c, float(np.arctan2(w.direction[1], w.direction[0])), np.array([0.45, 0.35, 1.7]),
-                           float(world.ground_z(*c)) + 0.15), 30, w.obj_id, "skin")
+        (tris, mat), = _template("pedestrian")
+        parts.add(_place(tris, c, float(np.arctan2(w.direction[1], w.direction[0])), float(world.ground_z(*c))),
+                  30, w.obj_id, mat)
     return parts

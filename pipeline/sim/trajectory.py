@@ -17,8 +17,8 @@ from pipeline.sim.world import World
 
 @dataclass
 class DriveStyle:
-    v_max_mps: float = 13.0
-    a_acc_mps2: float = 1.5
+    v_max_mps: float = 15.0
+    a_acc_mps2: float = 2.0
     a_dec_mps2: float = 2.0
     a_lat_mps2: float = 2.0
     stop_prob: float = 0.35  # chance of a full stop at each junction

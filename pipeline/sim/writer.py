@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime as dt
 import logging
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -148,13 +149,36 @@ def sensor_times_s(duration_s: float, period_s: float, sweep_s: float, mid_fract
     return np.arange(max(n, 0)) * period_s + sweep_s * mid_fraction
 
 
+def sequence_dirs(root: Path) -> Path:
+    """Create the Boreas sub-folders of a sequence folder ``root``."""
+    for sub in ("radar", "lidar", "applanix", "calib", "groundtruth/lidar", "groundtruth/radar"):
+        (root / sub).mkdir(parents=True, exist_ok=True)
+    return root
+
+
+def write_lidar_scan(root: Path, sim: DriveSim, model: LidarModel, t_s: float, t_us: int) -> None:
+    """Simulate the lidar sweep at drive time ``t_s`` and write it (and its labels) as ``<t_us>``."""
+    pts, labels = sim.lidar_scan(model, t_s)
+    write_lidar_bin(root / "lidar" / f"{t_us}.bin", pts)
+    write_label(root / "groundtruth" / "lidar" / f"{t_us}.label", labels & 0xFFFF, labels >> 16)
+
+
+def write_radar_scan(root: Path, sim: DriveSim, model: RadarModel, t_s: float, t_us: int, compress_level: int
+                     ) -> None:
+    """Simulate the radar sweep whose middle azimuth is at ``t_s`` and write it (and its mask) as ``<t_us>``."""
+    power, gt = sim.radar_scan(model, t_s)
+    az_us = t_us + np.round(model.azimuth_offsets_s() * 1e6).astype(np.int64)
+    scan = RadarScan(t_us=t_us, azimuth_t_us=az_us, encoder=model.encoder(), valid=np.ones(model.azimuths, bool),
+                     power=power, resolution_m=boreas_resolution_m(t_us))
+    write_radar_png(root / "radar" / f"{t_us}.png", scan, compress_level=compress_level, compress_type=zlib.Z_RLE)
+    write_radar_mask_png(root / "groundtruth" / "radar" / f"{t_us}.png", gt)
+
+
 def write_sequence(world: World, world_lidar: MeshParts, world_radar: MeshParts, spec: SequenceSpec,
                    sensors: Sensors, out_dir: Path, progress: bool = True) -> Path:
     """Simulate ``spec`` and write ``out_dir/<name>/`` in the Boreas layout."""
     sim = DriveSim(world, world_lidar, world_radar, spec)
-    root = Path(out_dir) / spec.name
-    for sub in ("radar", "lidar", "applanix", "calib", "groundtruth/lidar", "groundtruth/radar"):
-        (root / sub).mkdir(parents=True, exist_ok=True)
+    root = sequence_dirs(Path(out_dir) / spec.name)
     lm, rm = sensors.lidar, sensors.radar
     lidar_t = sensor_times_s(sim.duration_s, 0.1, LIDAR_SWEEP_S)
     radar_mid = (rm.azimuths // 2 + 0.5) / rm.azimuths
@@ -163,18 +187,10 @@ def write_sequence(world: World, world_lidar: MeshParts, world_radar: MeshParts,
     radar_us = sim.t0_us + np.round(radar_t * 1e6).astype(np.int64)
     bar = tqdm(total=len(lidar_t) + len(radar_t), desc=spec.name, disable=not progress, leave=False)
     for t_s, t_us in zip(lidar_t, lidar_us, strict=True):
-        pts, labels = sim.lidar_scan(lm, float(t_s))
-        write_lidar_bin(root / "lidar" / f"{t_us}.bin", pts)
-        write_label(root / "groundtruth" / "lidar" / f"{t_us}.label", labels & 0xFFFF, labels >> 16)
+        write_lidar_scan(root, sim, lm, float(t_s), int(t_us))
         bar.update()
-    res = boreas_resolution_m(int(radar_us[0])) if len(radar_us) else rm.resolution_m
     for t_s, t_us in zip(radar_t, radar_us, strict=True):
-        power, gt = sim.radar_scan(rm, float(t_s))
-        az_us = int(t_us) + np.round(rm.azimuth_offsets_s() * 1e6).astype(np.int64)
-        scan = RadarScan(t_us=int(t_us), azimuth_t_us=az_us, encoder=rm.encoder(),
-                         valid=np.ones(rm.azimuths, bool), power=power, resolution_m=res)
-        write_radar_png(root / "radar" / f"{t_us}.png", scan, compress_level=sensors.compress_level)
-        write_radar_mask_png(root / "groundtruth" / "radar" / f"{t_us}.png", gt)
+        write_radar_scan(root, sim, rm, float(t_s), int(t_us), sensors.compress_level)
         bar.update()
     bar.close()
     T_lidar_radar = np.linalg.inv(T_RADAR_LIDAR)
