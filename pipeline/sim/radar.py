@@ -2,9 +2,16 @@
 
 Each azimuth row is cast from the radar pose at its own time. The beam is sampled by
 ``rays_horizontal x rays_vertical`` rays weighted by a Gaussian beam pattern. Returns are
-accumulated as linear power per (azimuth, range bin), blurred by the range and azimuth
-point-spread functions (with side lobes), multiplied by speckle, added to a range-dependent
-noise floor and log-compressed to uint8 like the sensor.
+accumulated as linear power per (azimuth, range bin); a ray on an oblique surface fills the
+range interval its sliver of the beam covers there. The image is blurred by the range and
+azimuth point-spread functions (main lobes densely, side lobes around strong bins only),
+multiplied by speckle, added to a range-dependent thermal noise floor and log-compressed to
+uint8 at 0.5 dB per level like the sensor.
+
+Ground truth (bit 1 vehicle, 2 vegetation, 4 building) marks the bins that rays inside the
+-3 dB beam width reach on a surface of that class, widened to the range resolution cell.
+Speckle, hard-surface fluctuation and multipath depend on the geometry only (a radar that has
+not moved sees them unchanged); foliage returns and thermal noise change every sweep.
 
 Radar frame: z down (``T_radar_lidar`` in the calibration); azimuth ``az`` points along
 ``(cos az, sin az, 0)`` in that frame, i.e. clockwise seen from above.
@@ -23,9 +30,9 @@ from pipeline.sim.meshes import RADAR_BIT, RADAR_PENETRABLE, RADAR_REFLECTIVITY_
 from pipeline.sim.raycast import nearest_of
 
 SWEEP_S = 0.25
-NOISE_DB = -62.0  # noise floor at long range, relative to a 0 dB target at 10 m
+NOISE_DB = -70.0  # noise floor at long range, relative to a 0 dB target at 10 m
 NOISE_LOOKS = 24.0  # the receiver averages this many looks per bin: noise power ~ Gamma(looks) / looks
-DB_ZERO = -82.0  # dB mapped to 0 (the far noise floor sits near level 40)
+DB_ZERO = -90.0  # dB mapped to 0 (the far noise floor sits near level 40)
 DB_PER_LEVEL = 0.5  # dB per uint8 level, as Navtech's 0.5 dB power steps
 MAX_SMEAR_M = 2.5  # longest range extent of one ray's footprint on an oblique surface
 VEG_ATTEN_DB_PER_M = 3.0  # two-way loss through foliage
@@ -175,7 +182,7 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
         r_in = entry[rep] + offs * res
         base = surface_power(entry, mat[iv], np.full(len(iv), 0.6), g[iv])[rep]
         depth = offs * res
-        p_veg = base * 10 ** (-VEG_ATTEN_DB_PER_M * depth / 10) * 0.3 * rng.exponential(1.0, len(rep))
+        p_veg = base * 10 ** (-VEG_ATTEN_DB_PER_M * depth / 10) * 0.6 * rng.exponential(1.0, len(rep))
         p_veg *= (rng.random(len(rep)) > 0.25)
         deposit(row[iv][rep], r_in, p_veg, np.full(len(rep), 2, np.int64), in_beam[iv][rep])
         # partly penetrated: the next surface behind the canopy, attenuated by the chord
