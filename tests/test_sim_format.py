@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -134,3 +136,31 @@ def test_osm_has_buildings_in_utm(tiny_world, tiny_cfg):
                                                                                   world.origin.northing_m]
     d = np.linalg.norm(c[:, None] - true[None], axis=2).min(1)
     assert 0.5 < np.median(d) < 3.0  # offset like a real map, not exact and not far off
+
+
+def test_preview_places_radar_bins_by_the_convention(tiny_world, tmp_path):
+    """A bright bin at radar azimuth 90 deg (radar y, i.e. right of the car as z is down) shows on the right."""
+    from PIL import Image
+
+    from pipeline.preview import BevGrid, polar_to_bev
+    from stages.preview import main as preview_main
+
+    ours = open_sequence(_seq(tiny_world))
+    scan = ours.radar(2)
+    T_rl = ours.T_radar_lidar()
+    power = np.zeros_like(scan.power)
+    a = int(np.argmin(np.abs(scan.azimuth_rad - np.pi / 2)))
+    b = int(20.0 / scan.resolution_m)
+    power[a, b] = 255
+    grid = BevGrid(30.0, 0.5)
+    img = polar_to_bev(scan, power, T_rl, grid)
+    X, Y = grid.lidar_xy()
+    on = img == 255
+    assert on.any()
+    p = np.linalg.inv(T_rl) @ np.array([0.0, (b + 0.5) * scan.resolution_m, 0.0, 1.0])  # the bin in the lidar frame
+    assert p[1] < -19  # right of the car
+    assert np.min(np.hypot(X[on] - p[0], Y[on] - p[1])) < 0.5
+    out = tmp_path / "p.png"
+    preview_main(str(_seq(tiny_world)), scan=2, out=out, osm=None, half_m=40.0, params=Path("params.yaml"))
+    with Image.open(out) as im:
+        assert im.size[0] > 500 and im.size[1] > 500
