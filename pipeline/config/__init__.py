@@ -1,0 +1,33 @@
+"""Typed parameters: one pydantic model per ``params.yaml`` section, ``extra="forbid"`` on all.
+
+The library only defines the models; ``stages.common.load_params`` reads the file. Sections live
+beside the stages they configure (``sim``, ``lidar``, ``radar``, ``odometry``); a new stage adds
+its section class there and one field here.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from pipeline.config.base import DataParams, Section
+from pipeline.config.lidar import EvaluateLabelsParams, LabelLidarParams, RefineLabelsParams, SegmentGroundParams
+from pipeline.config.radar import EvaluateSegmentationParams, RenderBevParams, SegmentRadarParams, TrainParams
+from pipeline.config.sim import SimulateParams
+
+
+class Params(Section):
+    """The whole ``params.yaml``."""
+
+    data: DataParams = Field(default_factory=DataParams)
+    simulate: SimulateParams = Field(default_factory=SimulateParams)
+    segment_ground: SegmentGroundParams = Field(default_factory=SegmentGroundParams)
+    label_lidar: LabelLidarParams = Field(default_factory=LabelLidarParams)
+    refine_labels: RefineLabelsParams = Field(default_factory=RefineLabelsParams)
+    evaluate_labels: EvaluateLabelsParams = Field(default_factory=EvaluateLabelsParams)
+    render_bev: RenderBevParams = Field(default_factory=RenderBevParams)
+    train: TrainParams = Field(default_factory=TrainParams)
+    segment_radar: SegmentRadarParams = Field(default_factory=SegmentRadarParams)
+    evaluate_segmentation: EvaluateSegmentationParams = Field(default_factory=EvaluateSegmentationParams)
+
+
+__all__ = ["Params", "Section", "DataParams"]
