@@ -65,6 +65,7 @@ def project(tmp_path_factory):
         write_world(d / "data/raw" / s, d / "data/work/labels" / f"{s}.zarr", radar_scans=4, seed=len(s) + ord(s[-1]))
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["data"].update(sequences=["seqA", "seqB"], train=["seqA"], test=["seqB"])
+    params["evaluate_segmentation"]["weather_sequences"] = []  # the tiny test split has no rain sequence
     params["render_bev"].update(range_pool=2, max_range_m=25.0)
     params["train"].update(epochs=2, steps_per_epoch=2, batch_size=4, window_bins=32, val_scans=1, width=4)
     params["segment_radar"].update(window_bins=64)

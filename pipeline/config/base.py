@@ -1,0 +1,48 @@
+"""The base of every params section, and the ``data`` section."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class Section(BaseModel):
+    """Base of every params section: unknown keys are errors, values are validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class DataParams(Section):
+    """Where the sequences live and how they split."""
+
+    raw_dir: str = Field("data/raw", description="folder holding one sub-folder per sequence")
+    work_dir: str = Field("data/work", description="per-sequence intermediate stores (zarr)")
+    dataset: str = Field("boreas", description="layout of the sequence folders: boreas | oxford")
+    sequences: list[str] = Field(default_factory=list, description="every sequence the pipeline runs on")
+    train: list[str] = Field(default_factory=list, description="training split (subset of sequences)")
+    test: list[str] = Field(default_factory=list, description="test split (subset of sequences)")
+
+    def store(self, artifact: str, sequence: str) -> Path:
+        """Path of a per-sequence zarr store: ``<work_dir>/<artifact>/<sequence>.zarr``.
+
+        One folder per artifact, so a stage can depend on all of an artifact (``data/work/bev``)
+        without depending on what later stages write.
+        """
+        return Path(self.work_dir) / artifact / f"{sequence}.zarr"
+
+    @model_validator(mode="after")
+    def _splits_are_subsets(self) -> DataParams:
+        known = set(self.sequences)
+        for split in ("train", "test"):
+            extra = [s for s in getattr(self, split) if s not in known]
+            if extra:
+                raise ValueError(
+                    f"data.{split} names {extra} which are not in data.sequences {self.sequences}"
+                )
+        overlap = set(self.train) & set(self.test)
+        if overlap:
+            raise ValueError(f"sequences {sorted(overlap)} are in both data.train and data.test")
+        if self.dataset not in ("boreas", "oxford"):
+            raise ValueError(f"data.dataset must be 'boreas' or 'oxford', got {self.dataset!r}")
+        return self
