@@ -17,9 +17,11 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 install: $(STAMP)
 
+# dvc runs each stage's `python -m stages.<name>` in a shell: put the venv first on PATH.
+repro: export PATH := $(CURDIR)/$(BIN):$(PATH)
 repro: install
-	$(BIN)/dvc config core.analytics false
-	$(BIN)/dvc repro
+	dvc config core.analytics false
+	dvc repro
 
 lint: install
 	$(BIN)/ruff check .
