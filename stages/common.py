@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
+import typer
 import yaml
 from pydantic import BaseModel, ValidationError
 from rich.console import Console
@@ -19,6 +21,15 @@ from pipeline.config import Params
 from pipeline.errors import ConfigError, RadsegError
 
 err_console = Console(stderr=True)
+
+# Options every stage shares, so their --help reads the same everywhere.
+SequenceOpt = Annotated[str, typer.Option("--sequence", help="sequence name (a folder under data.raw_dir)")]
+ParamsOpt = Annotated[Path, typer.Option("--params", help="params file")]
+
+
+def setup_logging() -> None:
+    """One log format for every stage (INFO and above, to stderr)."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
 F = TypeVar("F", bound=Callable[..., Any])
 DEFAULT_PARAMS = Path("params.yaml")
 

@@ -12,17 +12,16 @@ from __future__ import annotations
 import json
 import logging
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.evaluate_labels")
 
 
 @cli_errors
-def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS) -> None:
+def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
     """Score raw vs refined lidar labels against ground truth and draw BEV pictures."""
     import numpy as np
     from PIL import Image
@@ -40,7 +39,7 @@ def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PAR
     from stages.label_lidar import open_ground
     from stages.refine_labels import refine_config
 
-    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    setup_logging()
     p = load_params(params)
     cfg = p.evaluate_labels
     gt_lut = class_lut("semantickitti", p.label_lidar.class_map.semantickitti)
@@ -56,7 +55,7 @@ def main(params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PAR
     with atomic_path(reports, is_dir=True) as tmp_reports:
         tmp_reports.mkdir(parents=True, exist_ok=True)
         for sequence in p.data.sequences:
-            seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+            seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
             t_us, finite, ground, fov = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
             raw = Ragged(open_store(p.data.store("labels_raw", sequence)), "label")
             ref_store = open_store(p.data.store("labels", sequence))

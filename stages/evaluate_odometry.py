@@ -13,17 +13,16 @@ from __future__ import annotations
 import json
 import logging
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.evaluate_odometry")
 
 
 @cli_errors
-def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PARAMS) -> None:
+def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
     """Drift per sequence and variant, the Table 2 layout, trajectory plots and the Fig. 10 analysis."""
     import numpy as np
 
@@ -42,7 +41,7 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
     from pipeline.metrics.odometry_report import plot_mse_vs_improvement, plot_trajectories, table2_markdown
     from pipeline.odometry.variants import LABELS
 
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    setup_logging()
     cfg = load_params(params)
     ev, od = cfg.evaluate_odometry, cfg.odometry
     seqs = list(cfg.data.test)
@@ -53,7 +52,7 @@ def main(params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PAR
     segs: dict[str, list] = {v: [] for v in ev.variants}
     metrics: dict[str, float] = {}
     for s in seqs:
-        seq = open_sequence(Path(cfg.data.raw_dir) / s, cfg.data.dataset)
+        seq = open_sequence(cfg.data.sequence_dir(s), cfg.data.dataset)
         gt = seq.radar_poses()
         if gt is None:
             raise DataFormatError(

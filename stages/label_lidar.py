@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.label_lidar")
 
@@ -34,8 +33,8 @@ def open_ground(path: Path, lidar_times_us):
 
 @cli_errors
 def main(
-    sequence: Annotated[str, typer.Option(help="sequence folder name under data.raw_dir")],
-    params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS,
+    sequence: SequenceOpt,
+    params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
     """Label every lidar point with the segmenter named in label_lidar.segmenter."""
     import numpy as np
@@ -46,10 +45,10 @@ def main(
     from pipeline.lidar.taxonomy import class_lut, to_classes
     from pipeline.store import atomic_store, write_dense, write_ragged
 
-    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    setup_logging()
     p = load_params(params)
     cfg = p.label_lidar
-    seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
     t_us, finite, ground, _ = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
     seg = get_segmenter(cfg.segmenter, getattr(cfg, cfg.segmenter, None))
     lut = class_lut(seg.taxonomy, getattr(cfg.class_map, seg.taxonomy))

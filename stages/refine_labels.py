@@ -7,12 +7,10 @@ and ``keep`` (bool = finite & ~ground & in_radar_fov), in the raw ``.bin`` point
 from __future__ import annotations
 
 import logging
-from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.refine_labels")
 
@@ -29,8 +27,8 @@ def refine_config(cfg):
 
 @cli_errors
 def main(
-    sequence: Annotated[str, typer.Option(help="sequence folder name under data.raw_dir")],
-    params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS,
+    sequence: SequenceOpt,
+    params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
     """Repair vegetation/building confusions (AABB of vegetation clusters, then the SVD line/plane test)."""
     import numpy as np
@@ -42,11 +40,11 @@ def main(
     from pipeline.store import Ragged, atomic_store, open_store, write_dense, write_ragged
     from stages.label_lidar import open_ground
 
-    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    setup_logging()
     p = load_params(params)
     cfg = p.refine_labels
     rcfg = refine_config(cfg)
-    seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
     t_us, finite, ground, fov = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
     raw_path = p.data.store("labels_raw", sequence)
     raw_store = open_store(raw_path)

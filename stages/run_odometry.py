@@ -17,7 +17,7 @@ from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.run_odometry")
 
@@ -63,9 +63,9 @@ def cfear_config(p):  # p: pipeline.config.OdometryParams
 
 @cli_errors
 def main(
-    sequence: Annotated[str, typer.Option(help="sequence name (a folder under data.raw_dir)")],
+    sequence: SequenceOpt,
     variant: Annotated[str, typer.Option(help="cfear3 | imu | none_removed | vehicle_removed | only_building | <mask>_imu")],
-    params: Annotated[Path, typer.Option(help="params.yaml")] = DEFAULT_PARAMS,
+    params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
     """Run CFEAR-3 odometry on one sequence for one variant and write its trajectory."""
     import numpy as np
@@ -77,14 +77,14 @@ def main(
     from pipeline.odometry.kstrongest import kstrongest_image, min_bin_for
     from pipeline.odometry.variants import parse_variant
 
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    setup_logging()
     cfg = load_params(params)
     p = cfg.odometry
     try:
         var = parse_variant(variant)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    seq = open_sequence(Path(cfg.data.raw_dir) / sequence, cfg.data.dataset)
+    seq = open_sequence(cfg.data.sequence_dir(sequence), cfg.data.dataset)
     times = seq.radar_times_us
 
     priors = None

@@ -7,20 +7,18 @@ Writes ``<work_dir>/ground/<sequence>.zarr``: ``t_us`` [L] int64 and ragged per-
 from __future__ import annotations
 
 import logging
-from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
+from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, load_params, save_resolved, setup_logging
 
 log = logging.getLogger("radseg.segment_ground")
 
 
 @cli_errors
 def main(
-    sequence: Annotated[str, typer.Option(help="sequence folder name under data.raw_dir")],
-    params: Annotated[Path, typer.Option(help="params file")] = DEFAULT_PARAMS,
+    sequence: SequenceOpt,
+    params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
     """Flag ground points (Patchwork++) and points outside the radar's field of view."""
     import numpy as np
@@ -32,10 +30,10 @@ def main(
     from pipeline.lidar.ground import GroundConfig, GroundSegmenter, finite_mask
     from pipeline.store import atomic_store, write_dense, write_ragged
 
-    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    setup_logging()
     p = load_params(params)
     cfg = p.segment_ground
-    seq = open_sequence(Path(p.data.raw_dir) / sequence, p.data.dataset)
+    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
     if len(seq.lidar_times_us) == 0:
         raise DataFormatError(seq.root, "sequence has no lidar scans to segment")
     T_radar_lidar = seq.T_radar_lidar()

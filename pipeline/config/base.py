@@ -23,6 +23,10 @@ class DataParams(Section):
     train: list[str] = Field(default_factory=list, description="training split (subset of sequences)")
     test: list[str] = Field(default_factory=list, description="test split (subset of sequences)")
 
+    def sequence_dir(self, sequence: str) -> Path:
+        """Folder of a raw sequence: ``<raw_dir>/<sequence>``."""
+        return Path(self.raw_dir) / sequence
+
     def store(self, artifact: str, sequence: str) -> Path:
         """Path of a per-sequence zarr store: ``<work_dir>/<artifact>/<sequence>.zarr``.
 

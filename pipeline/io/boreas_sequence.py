@@ -7,36 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.errors import DataFormatError
 from pipeline.io.boreas import ImuTable, PoseTable, read_calib, read_imu_csv, read_lidar_bin, read_poses_csv
 from pipeline.io.radar_png import RadarScan, read_radar_png
-from pipeline.io.sequence import list_stamped, register_dataset
+from pipeline.io.sequence import StampedFolders, register_dataset
 
 
-class BoreasSequence:
+class BoreasSequence(StampedFolders):
     dataset = "boreas"
-
-    def __init__(self, root: str | Path):
-        self.root = Path(root)
-        self.name = self.root.name
-        self._radar_t, self._radar_files = list_stamped(self.root / "radar", ".png")
-        self._lidar_t, self._lidar_files = list_stamped(self.root / "lidar", ".bin")
-        if len(self._radar_files) == 0:
-            raise DataFormatError(self.root / "radar", "sequence has no radar scans (no radar/<t_us>.png)")
-
-    @property
-    def radar_times_us(self) -> np.ndarray:
-        return self._radar_t
-
-    @property
-    def lidar_times_us(self) -> np.ndarray:
-        return self._lidar_t
-
-    def radar_path(self, i: int) -> Path:
-        return self._radar_files[i]
-
-    def lidar_path(self, i: int) -> Path:
-        return self._lidar_files[i]
+    lidar_folder = "lidar"
 
     def radar(self, i: int) -> RadarScan:
         return read_radar_png(self._radar_files[i])

@@ -19,7 +19,7 @@ from pipeline.atomic import atomic_path
 from pipeline.errors import DataFormatError
 from pipeline.io.boreas import ImuTable, PoseTable, rpy_from_rot
 from pipeline.io.radar_png import OXFORD_RESOLUTION_M, RadarScan, read_radar_png
-from pipeline.io.sequence import list_stamped, register_dataset
+from pipeline.io.sequence import StampedFolders, register_dataset
 
 ODOM_COLUMNS = ("source_timestamp", "destination_timestamp", "x", "y", "z", "roll", "pitch", "yaw")
 
@@ -132,30 +132,9 @@ def write_radar_odometry_csv(path: str | Path, t_us: np.ndarray, T_world_radar: 
     return Path(path)
 
 
-class OxfordSequence:
+class OxfordSequence(StampedFolders):
     dataset = "oxford"
-
-    def __init__(self, root: str | Path):
-        self.root = Path(root)
-        self.name = self.root.name
-        self._radar_t, self._radar_files = list_stamped(self.root / "radar", ".png")
-        self._lidar_t, self._lidar_files = list_stamped(self.root / "velodyne_left", ".bin")
-        if len(self._radar_files) == 0:
-            raise DataFormatError(self.root / "radar", "sequence has no radar scans (no radar/<t_us>.png)")
-
-    @property
-    def radar_times_us(self) -> np.ndarray:
-        return self._radar_t
-
-    @property
-    def lidar_times_us(self) -> np.ndarray:
-        return self._lidar_t
-
-    def radar_path(self, i: int) -> Path:
-        return self._radar_files[i]
-
-    def lidar_path(self, i: int) -> Path:
-        return self._lidar_files[i]
+    lidar_folder = "velodyne_left"
 
     def radar(self, i: int) -> RadarScan:
         return read_radar_png(self._radar_files[i], resolution_m=OXFORD_RESOLUTION_M)

@@ -100,6 +100,38 @@ def _load_builtin() -> None:
     from pipeline.io import boreas_sequence, oxford  # noqa: F401
 
 
+class StampedFolders:
+    """Shared part of folder datasets: radar PNGs and lidar scans named by their µs times.
+
+    Subclasses set ``dataset`` and ``lidar_folder`` and implement the readers.
+    """
+
+    dataset = ""
+    lidar_folder = "lidar"
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.name = self.root.name
+        self._radar_t, self._radar_files = list_stamped(self.root / "radar", ".png")
+        self._lidar_t, self._lidar_files = list_stamped(self.root / self.lidar_folder, ".bin")
+        if len(self._radar_files) == 0:
+            raise DataFormatError(self.root / "radar", "sequence has no radar scans (no radar/<t_us>.png)")
+
+    @property
+    def radar_times_us(self) -> np.ndarray:
+        return self._radar_t
+
+    @property
+    def lidar_times_us(self) -> np.ndarray:
+        return self._lidar_t
+
+    def radar_path(self, i: int) -> Path:
+        return self._radar_files[i]
+
+    def lidar_path(self, i: int) -> Path:
+        return self._lidar_files[i]
+
+
 def list_stamped(folder: Path, ext: str) -> tuple[np.ndarray, list[Path]]:
     """Files ``<t_us><ext>`` in ``folder`` sorted by time, with their times as int64."""
     if not folder.is_dir():
