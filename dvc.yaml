@@ -137,7 +137,7 @@ stages:
       - data/live/train/metrics.json:
           cache: false
   segment_radar:
-    foreach: ${data.sequences}
+    foreach: ${data.test}          # what odometry and evaluation read
     do:
       cmd: python -m stages.segment_radar --sequence ${item}
       deps:
