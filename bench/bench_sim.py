@@ -31,10 +31,11 @@ def main() -> None:
 
     from pipeline.sim.dataset import city, city_parts, sensors_from
     from pipeline.sim.profiles import resolve
-    from pipeline.sim.trajectory import Drive, DriveStyle, random_route
+    from pipeline.sim.trajectory import Drive, random_route
     from pipeline.sim.writer import (
         DriveSim,
         SequenceSpec,
+        ego_style,
         sequence_dirs,
         sequence_start_us,
         write_lidar_scan,
@@ -51,7 +52,7 @@ def main() -> None:
     s = cfg.sequences[0]
     t = time.perf_counter()
     sim = DriveSim(w, lid, rad, SequenceSpec(s.name, s.seed, s.route_length_m, s.weather, s.traffic_density,
-                                             s.vegetation_density))
+                                             s.vegetation_density, cfg.start_still_s))
     t_setup = time.perf_counter() - t
     per_s, cpu_s, sizes = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -79,7 +80,8 @@ def main() -> None:
         ss = np.random.SeedSequence([q.seed, 11])
         r = np.random.default_rng(ss.spawn(5)[0])
         route = random_route(w, r, q.route_length_m + 120.0, inner=True)
-        durations.append(Drive(w, route, r, DriveStyle(), length_m=q.route_length_m).duration_s)
+        durations.append(Drive(w, route, r, ego_style(cfg.start_still_s),
+                               length_m=q.route_length_m).duration_s)
     total_s = float(np.sum(durations))
     workers = min(cfg.workers, len(cfg.sequences))
     per_seq = [t_setup + d * rate for d in durations]

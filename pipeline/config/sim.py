@@ -72,6 +72,8 @@ class SimulateParams(Section):
     radar: SimRadarParams = Field(default_factory=SimRadarParams)
     imu: SimImuParams = Field(default_factory=SimImuParams)
     workers: int = Field(2, ge=1, le=64, description="processes simulating sequences in parallel")
+    start_still_s: float = Field(3.0, ge=0, le=60, description="the ego vehicle stands still this long before "
+                                 "pulling away (sensors record it; not counted in route_length_m)")
 
     @model_validator(mode="after")
     def _unique_names(self) -> SimulateParams:

@@ -50,7 +50,7 @@ def simulate_sequence(cfg: SimulateParams, seq: SimSequenceParams, out_dir: str 
     w = city(cfg.world_seed, cfg.world_size_m)
     lid, rad = city_parts(cfg.world_seed, cfg.world_size_m, seq.vegetation_density)
     spec = SequenceSpec(seq.name, seq.seed, seq.route_length_m, seq.weather, seq.traffic_density,
-                        seq.vegetation_density)
+                        seq.vegetation_density, cfg.start_still_s)
     return write_sequence(w, lid, rad, spec, sensors_from(cfg), Path(out_dir), progress=progress)
 
 

@@ -3,6 +3,13 @@
 ``Drive.T_w_body(t_s)`` gives [N, 4, 4] poses of a vehicle frame (x forward, y left, z up,
 origin ``height_m`` above the road along the terrain normal) in the world frame at drive
 times ``t_s`` (seconds from the drive's start). The ego vehicle's body frame is the lidar frame.
+
+Every drive starts at rest: the vehicle stands exactly still for ``DriveStyle.start_still_s`` and
+then pulls away smoothly. The pose is a smooth function of time everywhere, also outside the
+drive (at rest before it; the path and speed profile run on past ``duration_s``), so the
+derivatives ``body_rates`` takes (velocity, angular rate, acceleration) are physical at the first
+and last sample too: the path is a C2 cubic spline of arc length and the arc length a
+Gaussian-smoothed profile of time.
 """
 
 from __future__ import annotations
@@ -10,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
 from pipeline.sim.world import World
@@ -25,6 +33,11 @@ class DriveStyle:
     dwell_s: tuple[float, float] = (1.0, 3.5)
     lane_offset_m: float = 1.75
     height_m: float = 1.9
+    start_still_s: float = 0.0  # the vehicle stands still this long before pulling away
+
+
+SMOOTH_S = 0.25  # std (s) of the Gaussian that smooths the speed profile (bounded jerk)
+TRUNCATE = 4.0  # the Gaussian reaches SMOOTH_S * TRUNCATE either side: the lead-in before pulling away
 
 
 def random_route(world: World, rng: np.random.Generator, length_m: float, start: int | None = None,
@@ -87,25 +100,26 @@ class Drive:
         sig = 5.0 / ds_m
         xy = np.column_stack([gaussian_filter1d(xy[:, 0], sig, mode="nearest"),
                               gaussian_filter1d(xy[:, 1], sig, mode="nearest")])
-        # re-parametrise by arc length
+        # re-parametrise by arc length; a C2 cubic spline of it (a piecewise-linear path would put a kink
+        # every ds_m into the accelerations)
         step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
         sa = np.concatenate([[0.0], np.cumsum(step)])
         self.s_path = np.arange(0.0, sa[-1], ds_m)
         self.xy = np.column_stack([np.interp(self.s_path, sa, xy[:, 0]), np.interp(self.s_path, sa, xy[:, 1])])
-        tang = np.gradient(self.xy, ds_m, axis=0)
+        self.path = CubicSpline(self.s_path, self.xy, bc_type="natural")
+        tang = self.path(self.s_path, 1)
         self.heading = np.unwrap(np.arctan2(tang[:, 1], tang[:, 0]))
         curv = np.abs(np.gradient(self.heading, ds_m))
         end = self.s_path[-1] if length_m is None else min(self.s_path[-1], length_m)
-        # speed limit: cruise, curvature, stops at junctions
+        # speed limit: cruise, curvature, stops at junctions; at rest at the start and at the path's end
         v = np.minimum(style.v_max_mps, np.sqrt(style.a_lat_mps2 / np.maximum(curv, 1e-6)))
-        v[0] = 0.0
+        v[0] = v[-1] = 0.0
         dwell = np.zeros_like(v)
-        for k, sn in enumerate(s_nodes[1:-1], start=1):
+        for sn in s_nodes[1:-1]:
             if rng.random() < style.stop_prob:
                 i = int(np.clip(np.searchsorted(self.s_path, sn - 9.0), 1, len(v) - 2))
                 v[i] = 0.0
                 dwell[i] = rng.uniform(*style.dwell_s)
-            del k
         # forward (accelerate) and backward (brake) passes
         for i in range(1, len(v)):
             v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + 2 * style.a_acc_mps2 * ds_m))
@@ -113,9 +127,13 @@ class Drive:
             v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2 * style.a_dec_mps2 * ds_m))
         vm = 0.5 * (v[1:] + v[:-1])
         dt = ds_m / np.maximum(vm, 1e-3)
-        t_knots = [0.0]
-        s_knots = [0.0]
-        t = 0.0
+        # raw s(t): at rest for start_still_s plus the smoothing lead-in, so that the smoothed profile is
+        # exactly 0 until start_still_s; at the end at rest for the smoothing run-out plus a margin, so that
+        # s(t) near duration_s is the smoothed drive and not an edge of the filter
+        lead = SMOOTH_S * TRUNCATE
+        t = style.start_still_s + lead
+        t_knots = [0.0, t]
+        s_knots = [0.0, 0.0]
         for i in range(1, len(v)):
             t += dt[i - 1]
             t_knots.append(t)
@@ -124,23 +142,31 @@ class Drive:
                 t += dwell[i]
                 t_knots.append(t)
                 s_knots.append(self.s_path[i])
+        t_knots.append(t + 2 * lead)
+        s_knots.append(self.s_path[-1])
         t_knots, s_knots = np.array(t_knots), np.array(s_knots)
         # uniform 1 kHz s(t), smoothed for bounded jerk
         self.dt_grid = 1e-3
-        tg = np.arange(0.0, t_knots[-1], self.dt_grid)
-        sg = gaussian_filter1d(np.interp(tg, t_knots, s_knots), 0.25 / self.dt_grid, mode="nearest")
+        tg = np.arange(0.0, t_knots[-1] + self.dt_grid / 2, self.dt_grid)
+        sg = gaussian_filter1d(np.interp(tg, t_knots, s_knots), SMOOTH_S / self.dt_grid, mode="nearest",
+                               truncate=TRUNCATE)
+        sg[tg <= style.start_still_s] = 0.0  # already 0 up to rounding: at rest means at rest
         self.t_grid, self.s_grid = tg, np.maximum.accumulate(sg)
         self.end_s = float(end)
-        self.duration_s = float(np.interp(end, self.s_grid, self.t_grid)) if end < self.s_grid[-1] else float(tg[-1])
+        # the first time the vehicle has driven end_s (the profile has plateaus where it stops)
+        k = min(int(np.searchsorted(self.s_grid, end - 1e-9)), len(tg) - 1)
+        self.duration_s = float(tg[k])
+        self.start_still_s = float(style.start_still_s)
 
     def s_at(self, t_s: np.ndarray) -> np.ndarray:
+        """Arc length driven at ``t_s``; 0 before the drive (at rest), clamped past the profile's end."""
         return np.interp(np.asarray(t_s, dtype=np.float64), self.t_grid, self.s_grid)
 
     def planar(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(xy [N, 2], heading [N]) at times ``t_s``."""
         s = self.s_at(t_s)
-        xy = np.column_stack([np.interp(s, self.s_path, self.xy[:, 0]), np.interp(s, self.s_path, self.xy[:, 1])])
-        return xy, np.interp(s, self.s_path, self.heading)
+        tang = self.path(s, 1)
+        return self.path(s), np.arctan2(tang[:, 1], tang[:, 0])
 
     def T_w_body(self, t_s: np.ndarray) -> np.ndarray:
         """[N, 4, 4] body poses in the world frame; the body rests on the terrain (pitch and roll follow it)."""

@@ -81,6 +81,7 @@ class SequenceSpec:
     weather: str
     traffic_density: float
     vegetation_density: float
+    start_still_s: float = 3.0  # at rest this long before pulling away
 
 
 @dataclass
@@ -109,6 +110,11 @@ def pose_table(T_w_s: np.ndarray, vel_w: np.ndarray, angvel_s: np.ndarray, t_us:
                      rpy_rad=np.column_stack([r, p, h]), angvel_sensor_rps=angvel_s)
 
 
+def ego_style(start_still_s: float) -> DriveStyle:
+    """How the ego vehicle drives: the default style, at rest for ``start_still_s`` at the start."""
+    return DriveStyle(start_still_s=start_still_s)
+
+
 class DriveSim:
     """Everything of one drive that the sensor models need: scenes, ego drive, actors."""
 
@@ -117,7 +123,8 @@ class DriveSim:
         r_route, r_actor, self.r_lidar, self.r_radar, self.r_imu = (np.random.default_rng(s) for s in ss.spawn(5))
         self.world, self.spec = world, spec
         route = random_route(world, r_route, spec.route_length_m + 120.0, inner=True)
-        self.drive = Drive(world, route, r_route, DriveStyle(), length_m=spec.route_length_m)
+        self.drive = Drive(world, route, r_route, ego_style(spec.start_still_s),
+                           length_m=spec.route_length_m)
         self.duration_s = self.drive.duration_s
         self.actors: Actors = make_actors(world, r_actor, spec.traffic_density, self.duration_s)
         lid = MeshParts()
