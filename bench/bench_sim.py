@@ -31,11 +31,11 @@ def main() -> None:
 
     from pipeline.sim.dataset import city, city_parts, sensors_from
     from pipeline.sim.profiles import resolve
-    from pipeline.sim.trajectory import Drive, random_route
     from pipeline.sim.writer import (
         DriveSim,
         SequenceSpec,
-        ego_style,
+        drive_rngs,
+        ego_drive,
         sequence_dirs,
         sequence_start_us,
         write_lidar_scan,
@@ -77,11 +77,7 @@ def main() -> None:
     mb_per_s = float(np.median(sizes)) / 1e6
     durations = []
     for q in cfg.sequences:  # drive durations only (cheap): the same route and speed profile as the simulation
-        ss = np.random.SeedSequence([q.seed, 11])
-        r = np.random.default_rng(ss.spawn(5)[0])
-        route = random_route(w, r, q.route_length_m + 120.0, inner=True)
-        durations.append(Drive(w, route, r, ego_style(cfg.start_still_s),
-                               length_m=q.route_length_m).duration_s)
+        durations.append(ego_drive(w, drive_rngs(q.seed)[0], q.route_length_m, cfg.start_still_s).duration_s)
     total_s = float(np.sum(durations))
     workers = min(cfg.workers, len(cfg.sequences))
     per_seq = [t_setup + d * rate for d in durations]

@@ -49,18 +49,109 @@ def test_pyboreas_reads_radar_lidar_poses(tiny_world):
     assert pts.shape[1] == 6 and len(pts) == len(ours.lidar(5))
 
 
-def test_imu_agrees_with_poses(tiny_world):
+def test_imu_agrees_with_poses(tiny_world, tiny_cfg):
     root = _seq(tiny_world)
     imu = read_imu_csv(root / "applanix" / "imu.csv")
     poses = read_poses_csv(root / "applanix" / "lidar_poses.csv")
     assert np.median(np.diff(imu.t_us)) <= 10_000  # >= 100 Hz
-    # applanix z is up: integrated gyro z matches the heading change of the lidar
+    # applanix z is up: integrated gyro z, less the bias seen over the stationary start, matches the
+    # heading change of the lidar
+    dt_s = np.median(np.diff(imu.t_us)) * 1e-6
+    still = imu.t_us < imu.t_us[0] + (tiny_cfg.start_still_s - 0.1) * 1e6
+    bias_z = float(np.mean(imu.angvel_rps[still, 2]))
     sel = (imu.t_us >= poses.t_us[0]) & (imu.t_us <= poses.t_us[-1])
-    yaw_gyro = np.sum(imu.angvel_rps[sel, 2]) * np.median(np.diff(imu.t_us)) * 1e-6
+    yaw_gyro = np.sum(imu.angvel_rps[sel, 2] - bias_z) * dt_s
     yaw_pose = np.unwrap(poses.rpy_rad[:, 2])
-    assert yaw_gyro == pytest.approx(yaw_pose[-1] - yaw_pose[0], abs=0.02)
+    turn = yaw_pose[-1] - yaw_pose[0]
+    assert yaw_gyro == pytest.approx(turn, abs=0.005 + 3 * tiny_cfg.imu.gyro_scale_error * abs(turn))
     # at rest-ish the accelerometer measures gravity
     assert np.median(imu.accel_mps2[:, 2]) == pytest.approx(9.8, abs=0.3)
+
+
+def _specific_force_ok(imu, g=9.80665, tol_mps2=3.0):
+    """|f| of every sample (first and last included) within ``tol_mps2`` of g: physical for a car."""
+    f = np.linalg.norm(imu.accel_mps2, axis=1)
+    return np.abs(f - g).max(), f
+
+
+def test_imu_at_rest_reads_gravity_and_the_bias(tiny_world, tiny_cfg):
+    """The stationary start: |f| = g and gyro = its bias, within noise; physical at every sample."""
+    from pipeline.sim.imu import GRAVITY_MPS2, draw_gyro_errors
+    from pipeline.sim.writer import drive_rngs
+
+    root = _seq(tiny_world)
+    imu = read_imu_csv(root / "applanix" / "imu.csv")
+    ic = tiny_cfg.imu
+    worst, f = _specific_force_ok(imu)
+    assert worst < 3.0, f"|f| - g reaches {worst:.2f} m/s^2 (first {f[0]:.2f}, last {f[-1]:.2f})"
+    still = imu.t_us <= imu.t_us[0] + tiny_cfg.start_still_s * 1e6
+    n = int(still.sum())
+    assert n >= tiny_cfg.start_still_s * ic.rate_hz
+    assert np.all(np.abs(f[still] - GRAVITY_MPS2) < 6 * ic.accel_noise_mps2)
+    assert np.mean(f[still]) == pytest.approx(GRAVITY_MPS2, abs=4 * ic.accel_noise_mps2 / np.sqrt(n))
+    bias, _ = draw_gyro_errors(drive_rngs(tiny_cfg.sequences[0].seed)[4], ic.gyro_bias_rps, ic.gyro_scale_error)
+    np.testing.assert_allclose(imu.angvel_rps[still].mean(0), bias, atol=4 * ic.gyro_noise_rps / np.sqrt(n))
+    # and the car does pull away: the accelerometer sees it
+    assert np.abs(f[~still] - GRAVITY_MPS2).max() > 0.05
+
+
+def test_imu_specific_force_physical_over_default_drives():
+    """Whole default drives (poses and IMU only): no edge glitch at the first or last sample, no spikes."""
+    from pipeline.sim.imu import simulate_imu
+    from pipeline.sim.world import build_world
+    from pipeline.sim.writer import T_APPLANIX_LIDAR, drive_rngs, ego_drive
+    from stages.common import load_params
+
+    cfg = load_params(Path("params.yaml")).simulate
+    world = build_world(cfg.world_seed, cfg.world_size_m)
+    ic = cfg.imu
+    for q in cfg.sequences[:2]:
+        drive = ego_drive(world, drive_rngs(q.seed)[0], q.route_length_m, cfg.start_still_s)
+        imu = simulate_imu(drive, np.linalg.inv(T_APPLANIX_LIDAR), 0, drive.duration_s, ic.rate_hz,
+                           ic.gyro_bias_rps, ic.gyro_noise_rps, ic.gyro_scale_error, ic.accel_noise_mps2,
+                           np.random.default_rng(0))
+        worst, f = _specific_force_ok(imu)
+        assert worst < 3.0, f"{q.name}: |f| - g reaches {worst:.2f} m/s^2 (first {f[0]:.2f}, last {f[-1]:.2f})"
+        assert imu.t_us[-1] >= (drive.duration_s - 1 / ic.rate_hz) * 1e6
+
+
+def test_drives_start_at_rest_and_drive_the_route_length(tiny_world, tiny_cfg):
+    """At rest for start_still_s (all sensors record it), then route_length_m driven; defaults >= 400 m."""
+    from pipeline.sim.trajectory import body_rates
+    from pipeline.sim.world import build_world
+    from pipeline.sim.writer import drive_rngs, ego_drive, sequence_start_us
+    from stages.common import load_params
+
+    root = _seq(tiny_world)
+    ours = open_sequence(root)
+    t0 = sequence_start_us(root.name)
+    still_us = t0 + tiny_cfg.start_still_s * 1e6
+    imu = read_imu_csv(root / "applanix" / "imu.csv")
+    assert imu.t_us[0] == t0
+    assert ours.lidar_times_us[0] <= t0 + 100_000 and ours.radar_times_us[0] <= t0 + 250_000
+    for table, sweep_us in ((ours.lidar_poses(), 50_000), (ours.radar_poses(), 125_000)):
+        rest = table.t_us + sweep_us <= still_us  # whole sweeps inside the stationary start
+        assert rest.sum() >= (tiny_cfg.start_still_s * 1e6 - 2 * sweep_us) / (2 * sweep_us) - 1
+        np.testing.assert_array_equal(table.xyz_enu_m[rest], np.repeat(table.xyz_enu_m[:1], rest.sum(), 0))
+        np.testing.assert_array_equal(table.rpy_rad[rest], np.repeat(table.rpy_rad[:1], rest.sum(), 0))
+        assert np.all(table.vel_enu_mps[rest] == 0) and np.all(np.abs(table.angvel_sensor_rps[rest]) < 1e-9)
+        later = table.t_us > still_us + 1_500_000
+        assert np.all(np.linalg.norm(table.xyz_enu_m[later] - table.xyz_enu_m[0], axis=1) > 0.05)
+    # the distance driven is route_length_m, the stationary start adds none: the default drives
+    cfg = load_params(Path("params.yaml")).simulate
+    assert cfg.start_still_s >= 3.0
+    world = build_world(cfg.world_seed, cfg.world_size_m)
+    for q in cfg.sequences:
+        drive = ego_drive(world, drive_rngs(q.seed)[0], q.route_length_m, cfg.start_still_s)
+        t = np.arange(0.0, drive.duration_s + 1e-9, 0.02)
+        T, vel, _, _ = body_rates(drive, t)
+        xy = T[:, :2, 3]
+        driven = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+        assert driven >= 400.0 and driven == pytest.approx(q.route_length_m, rel=0.01), q.name
+        rest = t <= cfg.start_still_s - 0.01  # central differences reach 5 ms ahead
+        assert np.all(xy[rest] == xy[0]) and np.all(vel[rest] == 0)
+        pulling_away = (t > cfg.start_still_s + 0.5) & (t < cfg.start_still_s + 1.5)
+        assert np.linalg.norm(vel[pulling_away], axis=1).min() > 0.01
 
 
 def test_eval_odom_zero_drift_on_ground_truth(tmp_path):

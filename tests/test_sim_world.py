@@ -184,9 +184,10 @@ def test_radar_is_harder_than_lidar(tiny_cfg):
     noise, diff_veg, diff_bld = [], [], []
     for seed in (100, 101, 102):  # three starting places, pooled
         sim = DriveSim(w, lid, rad, SequenceSpec("boreas-2024-06-03-10-15", seed, 10.0, "clear", 1.0, 1.0))
-        # the ego car is at rest at the start: two scans from the same place
-        p1, g1 = sim.radar_scan(model, 0.0)
-        p2, g2 = sim.radar_scan(model, 0.0)
+        # the ego car is at rest at the start: two consecutive sweeps from the same place
+        assert sim.drive.start_still_s >= 1.0
+        p1, g1 = sim.radar_scan(model, 0.5)
+        p2, g2 = sim.radar_scan(model, 0.75)
         bright = p1[:, near:] > 110
         noise.append(g1[:, near:][bright] == 0)
         diff = np.abs(p1.astype(float) - p2.astype(float))
@@ -200,3 +201,31 @@ def test_radar_is_harder_than_lidar(tiny_cfg):
     assert 0.05 < float(np.mean(noise)) < 0.5
     assert len(diff_veg) > 500 and len(diff_bld) > 500
     assert diff_veg.mean() > 1.3 * diff_bld.mean()
+    # at rest a building is the same from sweep to sweep up to thermal noise (speckle is set by the geometry)
+    assert diff_bld.mean() < 1.0
+
+
+def test_static_structure_unchanged_at_rest(tiny_world, tiny_cfg):
+    """During the stationary start, scans a second apart see static structure unchanged up to noise."""
+    seq = _seq(tiny_world)
+    t0 = seq.lidar_times_us[0]
+    i, j = 0, 10
+    assert seq.lidar_times_us[j] - t0 == 1_000_000
+    assert seq.lidar_times_us[j] + 50_000 <= seq.radar_times_us[0] - 125_000 + tiny_cfg.start_still_s * 1e6
+    # lidar, in the sensor frame: building points of one scan lie on those of the other within range noise
+    clouds = []
+    for k in (i, j):
+        pts = seq.lidar(k)
+        sem, _ = read_label(seq.root / "groundtruth" / "lidar" / f"{seq.lidar_times_us[k]}.label", len(pts))
+        clouds.append(pts[np.isin(sem, STATIC), :3])
+    d, _ = cKDTree(clouds[1]).query(clouds[0])
+    assert len(d) > 300
+    assert np.median(d) < 2.5 * tiny_cfg.lidar.range_noise_m
+    # radar: the building ground truth of consecutive sweeps at rest is the same and so is its power
+    a, b = seq.radar(0), seq.radar(1)
+    assert b.azimuth_t_us[-1] <= seq.radar_times_us[0] - 125_000 + tiny_cfg.start_still_s * 1e6
+    ga, gb = (read_radar_mask_png(seq.root / "groundtruth" / "radar" / f"{s.t_us}.png") & 4 > 0 for s in (a, b))
+    assert ga.sum() > 200
+    assert (ga & gb).sum() >= 0.98 * (ga | gb).sum()
+    both = ga & gb
+    assert np.abs(a.power[both].astype(float) - b.power[both].astype(float)).mean() < 1.0

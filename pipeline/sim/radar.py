@@ -145,7 +145,15 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     # Speckle, the dominant scatterer of a hard surface and multipath are set by the geometry: a radar
     # that has not moved sees them unchanged, so they draw from a generator seeded by the pose. Foliage
     # (moving leaves), thermal noise and saturation draw from ``rng`` and change every sweep.
+    # Every draw of ``geo`` is made up front, in a fixed number, so that what the scene does (moving cars,
+    # foliage power) cannot shift the stream: per ray for the hard-surface fluctuation, per bin (hashed)
+    # for the ghosts, one offset into the speckle bank.
     geo = np.random.default_rng(_pose_seed(T_w_radar))
+    n = A * R
+    speckle, thermal = _banks(n)
+    speckle_off = int(geo.integers(len(speckle) - n))
+    ghost_salt = int(geo.integers(1 << 62))
+    hard_gain = geo.gamma(6.0, 1 / 6.0, len(o_w))
     dist, hit, cls, mat, cos_inc = cast(o_w, d_w)
     pen = hit & RADAR_PENETRABLE[mat]
     hard = hit & ~pen
@@ -167,7 +175,7 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     rep = np.repeat(np.arange(len(ih)), n_s)
     offs = np.arange(len(rep)) - np.repeat(np.cumsum(n_s) - n_s, n_s)
     r_s = dist[ih][rep] + (offs - (n_s[rep] - 1) / 2) * res
-    p_hard = surface_power(dist[ih], mat[ih], cos_inc[ih], g[ih]) * geo.gamma(6.0, 1 / 6.0, len(ih)) / n_s
+    p_hard = surface_power(dist[ih], mat[ih], cos_inc[ih], g[ih]) * hard_gain[ih] / n_s
     deposit(row[ih][rep], r_s, p_hard[rep], RADAR_BIT[cls[ih]][rep], in_beam[ih][rep])
     # vegetation: a solid mass from entry to exit with strongly fluctuating returns, then what lies behind
     iv = np.flatnonzero(pen)
@@ -198,23 +206,23 @@ def simulate_radar(model: RadarModel, T_w_radar: np.ndarray, static: SceneAttrs,
     strong = img > 10 ** ((NOISE_DB + 32) / 10)
     ra, rb = np.nonzero(strong)
     if len(ra):
-        pick = geo.random(len(ra)) < 0.25
-        ra, rb = ra[pick], rb[pick]
+        u = _hash_uniform(ra * R + rb, ghost_salt, 3)  # the same bin, the same ghost
+        pick = u[0] < 0.25
+        ra, rb, u = ra[pick], rb[pick], u[:, pick]
         pv = img[ra, rb]
         gb = 2 * rb
         ok = gb < R
         np.add.at(img, (ra[ok], gb[ok]), pv[ok] * 10 ** (-1.8))
-        extra = (geo.uniform(3, 25, len(ra)) / res).astype(np.int64)
+        extra = ((3 + 22 * u[1]) / res).astype(np.int64)
         gb = rb + extra
         ok = gb < R
-        np.add.at(img, ((ra[ok] + geo.integers(-2, 3, int(ok.sum()))) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
+        jitter = np.minimum((u[2] * 5).astype(np.int64), 4) - 2
+        np.add.at(img, ((ra[ok] + jitter[ok]) % A, gb[ok]), pv[ok] * 10 ** (-1.3))
     img = _point_spread(img, 10 ** ((NOISE_DB + SIDE_LOBE_SOURCE_DB) / 10))
     # speckle on everything the radar receives (fixed for a fixed geometry), plus thermal noise rising at
     # short range (new every sweep); both are windows into per-process banks of i.i.d. samples at a random
     # offset (drawing 1.3 M gamma variates per sweep would dominate the run time)
-    speckle, thermal = _banks(A * R)
-    n = A * R
-    img *= speckle[int(geo.integers(len(speckle) - n)):][:n].reshape(A, R)
+    img *= speckle[speckle_off:][:n].reshape(A, R)
     r_m = (np.arange(R) + 0.5) * res
     floor = (10 ** (NOISE_DB / 10) * (1 + 12 * np.exp(-r_m / 6.0) + 0.5 * np.exp(-r_m / 40.0))).astype(np.float32)
     img += floor[None] * thermal[int(rng.integers(len(thermal) - n)):][:n].reshape(A, R)
@@ -267,6 +275,22 @@ def _banks(n: int) -> tuple[np.ndarray, np.ndarray]:
         thermal = (rng.gamma(NOISE_LOOKS, 1 / NOISE_LOOKS, 2 * n)).astype(np.float32)
         _BANKS[n] = (speckle, thermal)
     return _BANKS[n]
+
+
+def _hash_uniform(idx: np.ndarray, salt: int, k: int) -> np.ndarray:
+    """[k, N] uniforms in [0, 1) that depend only on (``idx``, ``salt``): a splitmix64 hash per index."""
+    out = np.empty((k, len(idx)))
+    with np.errstate(over="ignore"):
+        for j in range(k):
+            x = idx.astype(np.uint64) * np.uint64(k) + np.uint64(j) + np.uint64(salt)
+            x = x * np.uint64(0x9E3779B97F4A7C15)
+            x ^= x >> np.uint64(30)
+            x *= np.uint64(0xBF58476D1CE4E5B9)
+            x ^= x >> np.uint64(27)
+            x *= np.uint64(0x94D049BB133111EB)
+            x ^= x >> np.uint64(31)
+            out[j] = (x >> np.uint64(11)).astype(np.float64) / float(1 << 53)
+    return out
 
 
 def _pose_seed(T_w_radar: np.ndarray) -> list[int]:

@@ -110,21 +110,24 @@ def pose_table(T_w_s: np.ndarray, vel_w: np.ndarray, angvel_s: np.ndarray, t_us:
                      rpy_rad=np.column_stack([r, p, h]), angvel_sensor_rps=angvel_s)
 
 
-def ego_style(start_still_s: float) -> DriveStyle:
-    """How the ego vehicle drives: the default style, at rest for ``start_still_s`` at the start."""
-    return DriveStyle(start_still_s=start_still_s)
+def drive_rngs(seed: int) -> list[np.random.Generator]:
+    """The five generators of a drive with ``seed``: route, actors, lidar, radar, imu."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence([seed, 11]).spawn(5)]
+
+
+def ego_drive(world: World, r_route: np.random.Generator, route_length_m: float, start_still_s: float) -> Drive:
+    """The ego drive: a route inside the city, at rest for ``start_still_s``, then ``route_length_m`` driven."""
+    route = random_route(world, r_route, route_length_m + 120.0, inner=True)
+    return Drive(world, route, r_route, DriveStyle(start_still_s=start_still_s), length_m=route_length_m)
 
 
 class DriveSim:
     """Everything of one drive that the sensor models need: scenes, ego drive, actors."""
 
     def __init__(self, world: World, world_lidar: MeshParts, world_radar: MeshParts, spec: SequenceSpec):
-        ss = np.random.SeedSequence([spec.seed, 11])
-        r_route, r_actor, self.r_lidar, self.r_radar, self.r_imu = (np.random.default_rng(s) for s in ss.spawn(5))
+        r_route, r_actor, self.r_lidar, self.r_radar, self.r_imu = drive_rngs(spec.seed)
         self.world, self.spec = world, spec
-        route = random_route(world, r_route, spec.route_length_m + 120.0, inner=True)
-        self.drive = Drive(world, route, r_route, ego_style(spec.start_still_s),
-                           length_m=spec.route_length_m)
+        self.drive = ego_drive(world, r_route, spec.route_length_m, spec.start_still_s)
         self.duration_s = self.drive.duration_s
         self.actors: Actors = make_actors(world, r_actor, spec.traffic_density, self.duration_s)
         lid = MeshParts()
