@@ -19,6 +19,8 @@ simulate:
   world_size_m: 600.0        # side of the square city (m)
   profile: default           # default | tiny (tiny replaces sensors and city size, for tests)
   workers: 2                 # processes simulating sequences in parallel
+  start_still_s: 3.0         # every drive starts at rest this long (s) before pulling away, like Boreas (gyro bias);
+                             # all sensors record it; route_length_m counts driven metres only
   sequences:                 # one drive each: Boreas-style name (sets the timestamps), seed, length, weather
     - {name: boreas-2024-06-03-10-15, seed: 11, route_length_m: 420.0, weather: clear, traffic_density: 1.0, vegetation_density: 1.0}
     - {name: boreas-2024-06-04-14-30, seed: 12, route_length_m: 420.0, weather: clear, traffic_density: 1.5, vegetation_density: 1.0}
