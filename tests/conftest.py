@@ -9,7 +9,7 @@ import pytest
 
 @pytest.fixture(scope="session")
 def tiny_world(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Raw dir with two tiny sequences (clear, rain) of about 4 s and ``map.osm``, generated once per session."""
+    """Raw dir with two tiny sequences (clear, rain; 3 s at rest, then 14 m driven) and ``map.osm``, made once."""
     from pipeline.sim import simulate_dataset
     from pipeline.sim.profiles import tiny_profile
 
