@@ -22,11 +22,11 @@ simulate:
   start_still_s: 3.0         # every drive starts at rest this long (s) before pulling away, like Boreas (gyro bias);
                              # all sensors record it; route_length_m counts driven metres only
   sequences:                 # one drive each: Boreas-style name (sets the timestamps), seed, length, weather
-    - {name: boreas-2024-06-03-10-15, seed: 11, route_length_m: 420.0, weather: clear, traffic_density: 1.0, vegetation_density: 1.0}
-    - {name: boreas-2024-06-04-14-30, seed: 12, route_length_m: 420.0, weather: clear, traffic_density: 1.5, vegetation_density: 1.0}
-    - {name: boreas-2024-06-05-09-05, seed: 13, route_length_m: 420.0, weather: fog, traffic_density: 0.7, vegetation_density: 1.2}
-    - {name: boreas-2024-06-06-16-45, seed: 14, route_length_m: 420.0, weather: clear, traffic_density: 1.0, vegetation_density: 0.8}
-    - {name: boreas-2024-06-07-11-20, seed: 15, route_length_m: 420.0, weather: rain, traffic_density: 1.2, vegetation_density: 1.0}
+    - {name: boreas-2024-06-03-10-15, seed: 11, route_length_m: 410.0, weather: clear, traffic_density: 1.0, vegetation_density: 1.0}
+    - {name: boreas-2024-06-04-14-30, seed: 12, route_length_m: 410.0, weather: clear, traffic_density: 1.5, vegetation_density: 1.0}
+    - {name: boreas-2024-06-05-09-05, seed: 13, route_length_m: 410.0, weather: fog, traffic_density: 0.7, vegetation_density: 1.2}
+    - {name: boreas-2024-06-06-16-45, seed: 14, route_length_m: 410.0, weather: clear, traffic_density: 1.0, vegetation_density: 0.8}
+    - {name: boreas-2024-06-07-11-20, seed: 15, route_length_m: 410.0, weather: rain, traffic_density: 1.2, vegetation_density: 1.0}
   lidar:
     beams: 32                # lasers; elevations span elevation_min_deg..elevation_max_deg, denser near horizontal
     azimuth_steps: 256       # firings per 0.1 s revolution (1.4 deg; with 32 beams keeps the dataset < 1.5 GB)
