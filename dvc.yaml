@@ -100,6 +100,7 @@ stages:
         - pipeline/radarseg/bev.py
         - pipeline/radarseg/se3.py
         - pipeline/radarseg/data.py
+        - pipeline/radarseg/pipelining.py
         - data/raw/${item}
         - ${data.work_dir}/labels/${item}.zarr
       params:
@@ -111,6 +112,9 @@ stages:
         - render_bev.max_range_m
         - render_bev.max_gap_ms
         - render_bev.time_quantum_us
+        - render_bev.label_azimuth_halfwidth_deg
+        - render_bev.label_range_halfwidth_m
+        - render_bev.compress_level
       outs:
         - ${data.work_dir}/bev/${item}.zarr
   train:

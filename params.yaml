@@ -163,6 +163,9 @@ render_bev:
   max_range_m: 80.0          # LiDAR supervision range (m): bins beyond are unsupervised
   max_gap_ms: 100.0          # an azimuth is supervised only with a LiDAR scan within this time (ms)
   time_quantum_us: 1000      # point/azimuth times rounded to this before pose interpolation (us)
+  label_azimuth_halfwidth_deg: 0.9  # each LiDAR point labels the azimuth rows within this angle (radar beam half-width)
+  label_range_halfwidth_m: 0.5  # ... and the range bins within this distance (radar range spread); 0/0 = one bin
+  compress_level: 1          # zstd level of bev.zarr (1: fast, nearly as small on sparse labels)
 
 train:
   seed: 0                    # seeds the initial weights and the window sampling

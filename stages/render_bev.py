@@ -26,6 +26,7 @@ def main(
     from pipeline.io.sequence import open_sequence
     from pipeline.radarseg.bev import PolarGrid, PoseTrack, SequenceRenderer
     from pipeline.radarseg.data import create_bev_arrays
+    from pipeline.radarseg.pipelining import BatchWriter, prefetch
     from pipeline.store import Ragged, atomic_store, open_store
 
     params = load_params(params_path)
@@ -50,8 +51,14 @@ def main(
             labels_path, f"{len(unknown)} labelled scan time(s) have no lidar/<t_us>.bin, first {unknown[0]}"
         )
 
+    # one read of each ragged array (a few MB) instead of two zarr reads per LiDAR scan
+    label_all, keep_all = label.all(), keep.all()
+    if label.offsets[-1] != keep.offsets[-1] or not np.array_equal(label.offsets, keep.offsets):
+        raise DataFormatError(labels_path, "label and keep have different per-scan point counts")
+    offsets = label.offsets
+
     def read_labels(j: int):
-        lj, kj = label[j], keep[j]
+        lj, kj = label_all[offsets[j] : offsets[j + 1]], keep_all[offsets[j] : offsets[j + 1]]
         if lj.shape != kj.shape:
             raise DataFormatError(
                 labels_path, f"scan {lab_t[j]}: label has {lj.shape} entries, keep {kj.shape}"
@@ -61,9 +68,10 @@ def main(
     def read_lidar(t_us: int):
         pts = seq.lidar(lidar_index[t_us])
         j = int(np.searchsorted(lab_t, t_us))
-        if len(pts) != len(label[j]):
+        n_lab = int(offsets[j + 1] - offsets[j])
+        if len(pts) != n_lab:
             raise DataFormatError(
-                labels_path, f"scan {t_us}: {len(label[j])} labels but the .bin has {len(pts)} points"
+                labels_path, f"scan {t_us}: {n_lab} labels but the .bin has {len(pts)} points"
             )
         return pts
 
@@ -86,24 +94,26 @@ def main(
         read_labels,
         read_lidar,
         max_gap_us=int(cfg.max_gap_ms * 1000),
+        footprint_rows=int(round(cfg.label_azimuth_halfwidth_deg / (360.0 / first.num_azimuths))),
+        footprint_bins=int(round(cfg.label_range_halfwidth_m / grid.bin_size_m)),
     )
     t_us = seq.radar_times_us
     unsupervised = 0
     out = params.data.store("bev", sequence)
+    scans = prefetch(lambda i: first if i == 0 else seq.radar(i), len(t_us))
     with atomic_store(out) as g:
-        arr = create_bev_arrays(g, t_us, first.num_azimuths, grid)
-        for i in tqdm(range(len(t_us)), desc=f"render_bev {sequence}", unit="scan"):
-            scan = first if i == 0 else seq.radar(i)
-            if scan.power.shape != first.power.shape:
-                raise DataFormatError(
-                    getattr(seq, "radar_path", lambda k: seq.root)(i),
-                    f"radar scan shape {scan.power.shape} differs from the first scan's {first.power.shape}",
-                )
-            power, labels, mask = renderer.render(scan)
-            unsupervised += int(not mask.any())
-            arr["power"][i] = power
-            arr["labels"][i] = labels
-            arr["mask"][i] = mask
+        arr = create_bev_arrays(g, t_us, first.num_azimuths, grid, level=cfg.compress_level)
+        with BatchWriter(arr, batch=16) as writer:
+            for i, scan in enumerate(tqdm(scans, total=len(t_us), desc=f"render_bev {sequence}", unit="scan")):
+                if scan.power.shape != first.power.shape:
+                    raise DataFormatError(
+                        getattr(seq, "radar_path", lambda k: seq.root)(i),
+                        f"radar scan shape {scan.power.shape} differs from the first scan's "
+                        f"{first.power.shape}",
+                    )
+                power, labels, mask = renderer.render(scan)
+                unsupervised += int(not mask.any())
+                writer.add(i, {"power": power, "labels": labels, "mask": mask})
     if unsupervised:
         log.warning(
             "%s: %d of %d radar scans have no LiDAR scan within %.0f ms (unsupervised)",

@@ -17,6 +17,13 @@ class RenderBevParams(Section):
     time_quantum_us: int = Field(
         1000, ge=1, description="point/azimuth times rounded to this for pose lookup"
     )
+    label_azimuth_halfwidth_deg: float = Field(
+        0.9, ge=0, description="each LiDAR point labels the azimuth rows within this angle (beam half-width)"
+    )
+    label_range_halfwidth_m: float = Field(
+        0.5, ge=0, description="each LiDAR point labels the range bins within this distance"
+    )
+    compress_level: int = Field(1, ge=0, le=9, description="zstd level of the bev.zarr arrays")
 
     @model_validator(mode="after")
     def _range_order(self) -> RenderBevParams:

@@ -8,6 +8,13 @@ its points from the one LiDAR scan whose time is nearest the azimuth's time. Eac
 (vehicle, vegetation, building) is projected along height separately, so channels may overlap.
 The supervision mask marks the bins the LiDAR could have seen: range in [min, max) and an
 azimuth with a LiDAR scan within ``max_gap_us``.
+
+Each LiDAR point labels a small footprint around its bin (``footprint_rows`` azimuth rows and
+``footprint_bins`` range bins either side): the radar's horizontal beam (1.8 deg, two rows)
+sees a reflector over more than one row, the LiDAR samples azimuth more coarsely than the radar
+in the synthetic world (1.4 deg vs 0.9 deg), and the radar's range response spreads a reflector
+over several bins. Without it the labels are dotted lines covering a tenth of what the radar
+sees of each object.
 """
 
 from __future__ import annotations
@@ -103,9 +110,15 @@ def pool_power(power: np.ndarray, pool: int) -> np.ndarray:
         return np.ascontiguousarray(power)
     a, r = power.shape
     rp = -(-r // pool)
-    pad = np.zeros((a, rp * pool), dtype=power.dtype)
-    pad[:, :r] = power
-    return pad.reshape(a, rp, pool).max(axis=2)
+    if r != rp * pool:
+        pad = np.zeros((a, rp * pool), dtype=power.dtype)
+        pad[:, :r] = power
+        power = pad
+    # elementwise maximum of the pool's strided columns: ~20x faster than max over a short last axis
+    out = np.array(power[:, 0::pool])
+    for k in range(1, pool):
+        np.maximum(out, power[:, k::pool], out=out)
+    return out
 
 
 def unpool_range(x: np.ndarray, pool: int, num_bins_raw: int) -> np.ndarray:
@@ -139,11 +152,15 @@ def render_scan(
     grid: PolarGrid,
     *,
     max_gap_us: int = 100_000,
+    footprint_rows: int = 0,
+    footprint_bins: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
 
     ``lidar_scans`` are the candidate scans (any order); each azimuth uses the one nearest its time,
     provided it is within ``max_gap_us``. Frames: poses are ``T_enu_radar`` / ``T_enu_lidar``.
+    Each point labels rows ``a +- footprint_rows`` (circularly) and bins ``b +- footprint_bins``,
+    within the supervision mask.
     """
     A, Rp = scan.num_azimuths, grid.num_bins
     labels = np.zeros((len(CLASSES), A, Rp), dtype=np.uint8)
@@ -176,7 +193,18 @@ def render_scan(
     r = np.hypot(p[:, 0], p[:, 1])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
     ok = (src == nearest[a]) & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
-    labels[cls[ok].astype(np.int64) - 1, a[ok], b[ok]] = 1
+    flat = np.unique((cls[ok].astype(np.int64) - 1) * (A * Rp) + a[ok] * Rp + b[ok])
+    c, rem = np.divmod(flat, A * Rp)
+    a, b = np.divmod(rem, Rp)
+    if footprint_rows or footprint_bins:
+        da = np.arange(-footprint_rows, footprint_rows + 1)
+        db = np.arange(-footprint_bins, footprint_bins + 1)
+        shape = (len(c), len(da), len(db))
+        a = np.broadcast_to(((a[:, None] + da) % A)[:, :, None], shape).reshape(-1)
+        b = np.broadcast_to(np.clip(b[:, None] + db, 0, Rp - 1)[:, None, :], shape).reshape(-1)
+        c = np.repeat(c, len(da) * len(db))
+    labels[c, a, b] = 1
+    labels &= mask[None]
     return labels, mask
 
 
@@ -198,7 +226,10 @@ class SequenceRenderer:
         read_lidar,
         *,
         max_gap_us: int = 100_000,
+        footprint_rows: int = 0,
+        footprint_bins: int = 0,
     ):
+        self.footprint_rows, self.footprint_bins = int(footprint_rows), int(footprint_bins)
         self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
         self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
         self.read_labels, self.read_lidar = read_labels, read_lidar
@@ -231,5 +262,7 @@ class SequenceRenderer:
             self.lidar_track,
             self.grid,
             max_gap_us=self.max_gap_us,
+            footprint_rows=self.footprint_rows,
+            footprint_bins=self.footprint_bins,
         )
         return pool_power(scan.power, self.grid.range_pool), labels, mask

@@ -20,14 +20,16 @@ from pipeline.radarseg.bev import PolarGrid
 from pipeline.store import create_dense, open_store, zstd
 
 
-def create_bev_arrays(group: zarr.Group, t_us: np.ndarray, num_azimuths: int, grid: PolarGrid) -> dict:
+def create_bev_arrays(
+    group: zarr.Group, t_us: np.ndarray, num_azimuths: int, grid: PolarGrid, *, level: int = 3
+) -> dict:
     """Create the empty per-scan arrays and attrs of a ``bev.zarr`` group; returns them by name."""
     S, A, R = len(t_us), num_azimuths, grid.num_bins
     group.create_array("t_us", data=np.asarray(t_us, dtype=np.int64), chunks=(max(S, 1),), compressors=zstd())
     arrays = {
-        "power": create_dense(group, "power", (S, A, R), "uint8"),
-        "labels": create_dense(group, "labels", (S, len(CLASSES), A, R), "uint8"),
-        "mask": create_dense(group, "mask", (S, A, R), "uint8"),
+        "power": create_dense(group, "power", (S, A, R), "uint8", level=level),
+        "labels": create_dense(group, "labels", (S, len(CLASSES), A, R), "uint8", level=level),
+        "mask": create_dense(group, "mask", (S, A, R), "uint8", level=level),
     }
     group.attrs.update(
         {
