@@ -184,6 +184,9 @@ train:
   val_fraction: 0.15         # last fraction of each training sequence used for validation
   val_scans: 8               # validation scans per epoch (evenly spaced)
   threads: 0                 # torch threads per process; 0 = cores / processes
+  foreground_fraction: 0.5   # share of windows placed around a labelled bin (class-balanced; the rest uniform)
+  lr_schedule: constant      # constant | cosine (decay to lr / 100 over all steps)
+  warmup_steps: 0            # linear learning-rate warm-up steps
 
 segment_radar:
   window_bins: 256           # sliding window along range (pooled bins), over the whole range

@@ -73,6 +73,9 @@ def main(
         focal_alpha=p.focal_alpha,
         focal_gamma=p.focal_gamma,
         val_scans=p.val_scans,
+        foreground_fraction=p.foreground_fraction,
+        lr_schedule=p.lr_schedule,
+        warmup_steps=p.warmup_steps,
     )
     data_id = [
         {"sequence": s, "t_us_sum": int(st.t_us.sum()), "scans": len(st), "attrs": dict(st.group.attrs)}
@@ -90,6 +93,9 @@ def main(
 
     def on_epoch(epoch: int, m: dict) -> None:
         live.log_metric("train/loss", m["loss"])
+        for k in ("focal", "dice", "lr"):
+            if k in m:
+                live.log_metric(f"train/{k}", m[k])
         for c in spec.classes:
             v = m.get(f"val_iou_{c}", float("nan"))
             live.log_metric(f"val/iou_{c}", 0.0 if math.isnan(v) else v)

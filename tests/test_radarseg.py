@@ -52,6 +52,46 @@ def test_losses_and_iou_against_references():
     assert np.isnan(iou_per_class(pred[:1, :1], np.zeros((1, 1, 8, 16), bool), class_axis=1)[0])
 
 
+def test_footprint_pooling_and_foreground_windows():
+    from pipeline.radarseg.bev import paint_footprint, pool_power
+    from pipeline.radarseg.data import BevSet
+    from pipeline.radarseg.train import ForegroundIndex, lr_factor
+
+    lab = np.zeros((3, 6, 10), np.uint8)
+    paint_footprint(lab, np.array([1, 1]), np.array([0, 0]), np.array([9, 9]), rows=1, bins=2)
+    ref = np.zeros_like(lab)
+    ref[1, [5, 0, 1], 7:10] = 1  # azimuth wraps around, range clips at the last bin
+    assert np.array_equal(lab, ref)
+    p = np.random.default_rng(1).integers(0, 256, (5, 11), dtype=np.uint8)
+    ref = np.pad(p, ((0, 0), (0, 1))).reshape(5, 3, 4).max(-1)
+    assert np.array_equal(pool_power(p, 4), ref)
+    labels = np.zeros((4, 3, 8, 100), np.uint8)
+    labels[2, 1, 3, 70] = 1
+    labels[0, 2, 5, 5] = 1
+    fg = ForegroundIndex(BevSet(np.zeros((4, 8, 100), np.uint8), labels, np.ones((4, 8, 100), np.uint8)))
+    win = fg.draw(np.random.default_rng(0), 50, 8, 100, 16)
+    assert set(win[:, 0].tolist()) == {0, 2}  # vehicle has no labelled bin: only the other two classes
+    for s, b0, _, _ in win:
+        b = 70 if s == 2 else 5
+        assert b0 <= b < b0 + 16 and 0 <= b0 <= 100 - 16
+    assert lr_factor(0, 100, "cosine", 10) == pytest.approx(0.1)
+    assert lr_factor(10, 100, "cosine", 10) == pytest.approx(1.0) and lr_factor(99, 100, "cosine", 10) < 0.02
+
+
+def test_prefetch_and_batch_writer(tmp_path):
+    import zarr
+
+    from pipeline.radarseg.pipelining import BatchWriter, prefetch
+
+    assert list(prefetch(lambda i: i * i, 7, ahead=3)) == [i * i for i in range(7)]
+    g = zarr.open_group(str(tmp_path / "w.zarr"), mode="w")
+    arr = {"x": g.create_array("x", shape=(7, 2), dtype="int64", chunks=(1, 2))}
+    with BatchWriter(arr, batch=3) as w:
+        for i in range(7):
+            w.add(i, {"x": np.array([i, -i])})
+    assert np.array_equal(arr["x"][:], np.stack([np.arange(7), -np.arange(7)], 1))
+
+
 def _run(args, cwd, env_extra=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.update(env_extra or {})
@@ -66,8 +106,11 @@ def project(tmp_path_factory):
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["data"].update(sequences=["seqA", "seqB"], train=["seqA"], test=["seqB"])
     params["evaluate_segmentation"]["weather_sequences"] = []  # the tiny test split has no rain sequence
-    params["render_bev"].update(range_pool=2, max_range_m=25.0)
-    params["train"].update(epochs=2, steps_per_epoch=2, batch_size=4, window_bins=32, val_scans=1, width=4)
+    # no label footprint here: the rendering test checks that each labelled bin touches its object
+    params["render_bev"].update(range_pool=2, max_range_m=25.0, label_azimuth_halfwidth_deg=0.0,
+                                label_range_halfwidth_m=0.0)
+    params["train"].update(epochs=2, steps_per_epoch=2, batch_size=4, window_bins=32, val_scans=1, width=4,
+                           foreground_fraction=0.5, lr_schedule="cosine", warmup_steps=1)
     params["segment_radar"].update(window_bins=64)
     (d / "params.yaml").write_text(yaml.safe_dump(params))
     for s in ("seqA", "seqB"):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from pipeline.config.base import Section
@@ -55,6 +57,11 @@ class TrainParams(Section):
     )
     val_scans: int = Field(8, ge=1, description="validation scans evaluated per epoch (evenly spaced)")
     threads: int = Field(0, ge=0, description="torch threads per process; 0 = cores / processes")
+    foreground_fraction: float = Field(
+        0.0, ge=0, le=1, description="share of windows placed around a labelled bin (class-balanced)"
+    )
+    lr_schedule: Literal["constant", "cosine"] = Field("constant", description="learning-rate schedule")
+    warmup_steps: int = Field(0, ge=0, description="linear learning-rate warm-up steps")
 
     @model_validator(mode="after")
     def _window_fits(self) -> TrainParams:

@@ -140,6 +140,24 @@ def nearest_azimuth(phi: np.ndarray, azimuth_rad: np.ndarray) -> np.ndarray:
     return np.where(d_lo <= d_hi, lo, hi)
 
 
+def paint_footprint(
+    labels: np.ndarray, c: np.ndarray, a: np.ndarray, b: np.ndarray, rows: int = 0, bins: int = 0
+) -> None:
+    """Set ``labels[c, a +- rows (circular), b +- bins (clipped)] = 1`` in place for every point."""
+    C, A, R = labels.shape
+    flat = np.unique((c * A + a) * R + b)  # one footprint per occupied bin, not per point
+    ca, b = np.divmod(flat, R)
+    c, a = np.divmod(ca, A)
+    if rows or bins:
+        da = np.arange(-rows, rows + 1)
+        db = np.arange(-bins, bins + 1)
+        shape = (len(c), len(da), len(db))
+        a = np.broadcast_to(((a[:, None] + da) % A)[:, :, None], shape).reshape(-1)
+        b = np.broadcast_to(np.clip(b[:, None] + db, 0, R - 1)[:, None, :], shape).reshape(-1)
+        c = np.repeat(c, len(da) * len(db))
+    labels[c, a, b] = 1
+
+
 def _transform(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3]
 
@@ -193,17 +211,7 @@ def render_scan(
     r = np.hypot(p[:, 0], p[:, 1])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
     ok = (src == nearest[a]) & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
-    flat = np.unique((cls[ok].astype(np.int64) - 1) * (A * Rp) + a[ok] * Rp + b[ok])
-    c, rem = np.divmod(flat, A * Rp)
-    a, b = np.divmod(rem, Rp)
-    if footprint_rows or footprint_bins:
-        da = np.arange(-footprint_rows, footprint_rows + 1)
-        db = np.arange(-footprint_bins, footprint_bins + 1)
-        shape = (len(c), len(da), len(db))
-        a = np.broadcast_to(((a[:, None] + da) % A)[:, :, None], shape).reshape(-1)
-        b = np.broadcast_to(np.clip(b[:, None] + db, 0, Rp - 1)[:, None, :], shape).reshape(-1)
-        c = np.repeat(c, len(da) * len(db))
-    labels[c, a, b] = 1
+    paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, footprint_bins)
     labels &= mask[None]
     return labels, mask
 

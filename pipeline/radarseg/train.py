@@ -43,6 +43,51 @@ class TrainConfig:
     focal_gamma: float = 2.0
     threshold: float = 0.5
     val_scans: int = 8  # at most this many validation scans per epoch
+    foreground_fraction: float = 0.0  # share of windows placed around a labelled bin (class-balanced)
+    lr_schedule: str = "constant"  # constant | cosine (linear warm-up, then cosine decay to lr / 100)
+    warmup_steps: int = 0
+
+
+def lr_factor(step: int, total: int, schedule: str, warmup: int) -> float:
+    """Multiplier of the base learning rate at optimiser step ``step`` of ``total``."""
+    if warmup and step < warmup:
+        return (step + 1) / warmup
+    if schedule == "constant":
+        return 1.0
+    if schedule == "cosine":
+        t = (step - warmup) / max(1, total - warmup)
+        return 0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * min(1.0, t)))
+    raise ValueError(f"unknown learning-rate schedule {schedule!r} (constant | cosine)")
+
+
+class ForegroundIndex:
+    """Labelled bins of a training set per class, (scan, azimuth, bin), to centre windows on."""
+
+    def __init__(self, data: BevSet):
+        self.per_class = []
+        for c in range(data.labels.shape[1]):
+            s, a, b = np.nonzero(data.labels[:, c])
+            self.per_class.append((s, a, b))
+
+    def draw(
+        self, rng: np.random.Generator, n: int, num_azimuths: int, num_bins: int, window: int
+    ) -> np.ndarray:
+        """[n, 4] windows (scan, first bin, azimuth roll, mirror) each containing a labelled bin of a
+        class drawn uniformly among the classes that have any; the bin lands at a random place in the
+        window and at a random azimuth."""
+        classes = [c for c, (s, _, _) in enumerate(self.per_class) if len(s)]
+        out = np.zeros((n, 4), dtype=np.int64)
+        if not classes or n == 0:
+            return out[:0]
+        cls = rng.choice(classes, n)
+        for k in range(n):
+            s, a, b = self.per_class[cls[k]]
+            j = rng.integers(0, len(s))
+            lo = max(0, int(b[j]) - window + 1)
+            hi = min(int(b[j]), max(num_bins - window, 0))
+            b0 = rng.integers(lo, hi + 1) if hi >= lo else max(hi, 0)
+            out[k] = (s[j], b0, rng.integers(0, num_azimuths), rng.integers(0, 2))
+        return out
 
 
 def draw_windows(
@@ -129,7 +174,7 @@ def train(
     """
     import torch
 
-    from pipeline.radarseg.losses import segmentation_loss
+    from pipeline.radarseg.losses import dice_loss, focal_loss
     from pipeline.radarseg.unet import RadarUNet
 
     if len(train_set) == 0:
@@ -166,26 +211,44 @@ def train(
 
         net = DistributedDataParallel(model)
     A, R = train_set.power.shape[1], train_set.power.shape[2]
+    n_fg = int(round(cfg.batch_size * cfg.foreground_fraction))
+    fg = ForegroundIndex(train_set) if n_fg else None
+    total_steps = cfg.epochs * cfg.steps_per_epoch
+    lr_factor(0, total_steps, cfg.lr_schedule, cfg.warmup_steps)  # unknown schedule: fail before training
     for epoch in range(len(history), cfg.epochs):
         t0 = time.perf_counter()
         rng = np.random.default_rng([cfg.seed, epoch])
         net.train()
         losses = []
-        for _ in range(cfg.steps_per_epoch):
-            win = draw_windows(rng, len(train_set), A, R, cfg.window_bins, cfg.batch_size)[rank::world]
-            x, y, m = make_batch(train_set, win, cfg.window_bins)
-            loss = segmentation_loss(net(x), y, m, alpha=cfg.focal_alpha, gamma=cfg.focal_gamma)
+        for k in range(cfg.steps_per_epoch):
+            f = lr_factor(epoch * cfg.steps_per_epoch + k, total_steps, cfg.lr_schedule, cfg.warmup_steps)
+            for group in opt.param_groups:
+                group["lr"] = cfg.lr * f
+            win = draw_windows(rng, len(train_set), A, R, cfg.window_bins, cfg.batch_size - n_fg)
+            if fg is not None:
+                win = np.concatenate([win, fg.draw(rng, n_fg, A, R, cfg.window_bins)])
+            x, y, m = make_batch(train_set, win[rank::world], cfg.window_bins)
+            logits = net(x)
+            focal = focal_loss(logits, y, m, alpha=cfg.focal_alpha, gamma=cfg.focal_gamma)
+            dice = dice_loss(logits, y, m)
+            loss = focal + dice  # the paper's loss: equal weights
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
-            losses.append(float(loss.detach()))
-        loss_t = torch.tensor([float(np.mean(losses))])
+            losses.append([float(loss.detach()), float(focal.detach()), float(dice.detach())])
+        loss_t = torch.tensor(np.mean(losses, axis=0))
         if world > 1:
             import torch.distributed as dist
 
             dist.all_reduce(loss_t)
             loss_t /= world
-        metrics = {"loss": float(loss_t), "epoch_time_s": time.perf_counter() - t0}
+        metrics = {
+            "loss": float(loss_t[0]),
+            "focal": float(loss_t[1]),
+            "dice": float(loss_t[2]),
+            "lr": float(opt.param_groups[0]["lr"]),
+            "epoch_time_s": time.perf_counter() - t0,
+        }
         if rank == 0:
             iou = validate(model, val_set, cfg) if len(val_set) else np.full(len(CLASSES), np.nan)
             metrics.update({f"val_iou_{c}": float(v) for c, v in zip(spec.classes, iou, strict=True)})

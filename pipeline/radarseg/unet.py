@@ -15,8 +15,8 @@ from torch.nn import functional as F
 
 from pipeline.radarseg import CLASSES
 
-POWER_MEAN = 40.0  # rough mean/std of Navtech power (0-255); a fixed affine map, not learned
-POWER_STD = 40.0
+POWER_MEAN = 50.0  # mean/std of the synthetic Boreas power inside LiDAR range (measured 51 / 21);
+POWER_STD = 25.0  # a fixed affine map, not learned
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,9 @@ class RadarUNet(nn.Module):
         self.up = nn.ModuleList([nn.ConvTranspose2d(w[i + 1], w[i], 2, stride=2) for i in range(spec.depth)])
         self.dec = nn.ModuleList([_block(2 * w[i], w[i]) for i in range(spec.depth)])
         self.head = nn.Conv2d(w[0], len(spec.classes), 1)
-        nn.init.constant_(self.head.bias, -2.0)  # start from "mostly background"
+        # start from the class prior (about 1 % positives, Lin et al.'s focal-loss init): an output
+        # near 0.5 everywhere would make the dice loss flat at ~1 and the first steps all "less of it"
+        nn.init.constant_(self.head.bias, -4.6)
 
     @property
     def multiple(self) -> int:
