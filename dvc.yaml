@@ -148,6 +148,7 @@ stages:
         - stages/segment_radar.py
         - pipeline/radarseg/segment.py
         - pipeline/radarseg/sliding.py
+        - pipeline/radarseg/pipelining.py
         - data/raw/${item}/radar
         - data/models/unet
       params:

@@ -169,14 +169,15 @@ render_bev:
 
 train:
   seed: 0                    # seeds the initial weights and the window sampling
-  lr: 1.0e-4                 # AdamW learning rate (paper)
+  lr: 1.0e-3                 # AdamW peak learning rate. The paper's 1e-4 is 10x too slow for the 8-min CPU budget:
+                             # after 240 steps dice 0.88 / building IoU 0.04 at 1e-4 vs 0.67 / 0.35 at 1e-3 (see report)
   weight_decay: 1.0e-6       # AdamW weight decay (paper)
   beta1: 0.9                 # AdamW beta1 (paper)
   beta2: 0.999               # AdamW beta2
   width: 8                   # channels of the first U-Net level, doubling per level
   depth: 3                   # U-Net levels (azimuths and windows must be multiples of 2**depth)
   epochs: 12                 # epochs (a checkpoint after each; a rerun resumes from the last)
-  steps_per_epoch: 60        # optimiser steps per epoch
+  steps_per_epoch: 100       # optimiser steps per epoch (12 x 100 steps: about 6 min on 2 cores)
   batch_size: 8              # range windows per step, summed over all processes
   window_bins: 64            # training window along range, in pooled bins, inside LiDAR range
   focal_alpha: 0.25          # focal loss weight of positives (negative disables)
@@ -185,13 +186,15 @@ train:
   val_scans: 8               # validation scans per epoch (evenly spaced)
   threads: 0                 # torch threads per process; 0 = cores / processes
   foreground_fraction: 0.5   # share of windows placed around a labelled bin (class-balanced; the rest uniform)
-  lr_schedule: constant      # constant | cosine (decay to lr / 100 over all steps)
-  warmup_steps: 0            # linear learning-rate warm-up steps
+  lr_schedule: cosine        # constant | cosine (decay to lr / 100 over all steps; needed with the higher lr)
+  warmup_steps: 50           # linear learning-rate warm-up steps
 
 segment_radar:
-  window_bins: 256           # sliding window along range (pooled bins), over the whole range
-  overlap: 0.25              # fraction of each window shared with the next (blended)
+  window_bins: 448           # sliding window along range (pooled bins), over the whole range (840 = 2 windows)
+  overlap: 0.125             # fraction of each window shared with the next (blended)
   batch: 8                   # windows per forward pass
+  threads: 0                 # torch threads; 0 = all cores
+  compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]

@@ -7,6 +7,7 @@ whose predicted classes are not among the variant's (what odometry reads).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -23,16 +24,19 @@ def main(
 ) -> None:
     """Segment every radar scan of a sequence over its whole range."""
     import numpy as np
+    import torch
     from tqdm import tqdm
 
     from pipeline.errors import ConfigError
     from pipeline.io.sequence import open_sequence
+    from pipeline.radarseg.pipelining import BatchWriter, prefetch
     from pipeline.radarseg.segment import RadarSegmenter
     from pipeline.radarseg.train import load_model
     from pipeline.store import atomic_store, create_dense
 
     params = load_params(params_path)
     cfg = params.segment_radar
+    torch.set_num_threads(cfg.threads or (os.cpu_count() or 1))
     model, payload = load_model(model_dir / "model.pt")
     try:
         seg = RadarSegmenter(
@@ -54,9 +58,11 @@ def main(
     out = params.data.store("radar_seg", sequence)
     with atomic_store(out) as g:
         g.create_array("t_us", data=np.asarray(t_us, dtype=np.int64), chunks=(len(t_us),))
-        prob_arr = create_dense(g, "prob", (len(t_us), len(model.spec.classes), A, Rp), "uint8")
+        lvl = cfg.compress_level
+        arrays = {"prob": create_dense(g, "prob", (len(t_us), len(model.spec.classes), A, Rp), "uint8", level=lvl)}
         masked = g.require_group("masked")
-        var_arr = {v: create_dense(masked, v, (len(t_us), A, R), "uint8") for v in cfg.variants}
+        for v in cfg.variants:
+            arrays[f"masked/{v}"] = create_dense(masked, v, (len(t_us), A, R), "uint8", level=lvl)
         g.attrs.update(
             {
                 "classes": list(model.spec.classes),
@@ -67,12 +73,11 @@ def main(
                 "variants": cfg.variants,
             }
         )
-        for i in tqdm(range(len(t_us)), desc=f"segment_radar {sequence}", unit="scan"):
-            scan = first if i == 0 else seq.radar(i)
-            prob_u8, images = seg.segment(scan.power)
-            prob_arr[i] = prob_u8
-            for v, img in images.items():
-                var_arr[v][i] = img
+        scans = prefetch(lambda i: first if i == 0 else seq.radar(i), len(t_us))
+        with BatchWriter(arrays, batch=8) as writer:
+            for i, scan in enumerate(tqdm(scans, total=len(t_us), desc=f"segment_radar {sequence}", unit="scan")):
+                prob_u8, images = seg.segment(scan.power)
+                writer.add(i, {"prob": prob_u8, **{f"masked/{v}": img for v, img in images.items()}})
     save_resolved(out, data=params.data, segment_radar=cfg)
 
 

@@ -87,6 +87,8 @@ class SegmentRadarParams(Section):
         },
         description="masked radar image name -> classes whose bins are kept",
     )
+    threads: int = Field(0, ge=0, description="torch threads; 0 = all cores")
+    compress_level: int = Field(1, ge=0, le=9, description="zstd level of radar_seg.zarr")
 
 
 class EvaluateSegmentationParams(Section):

@@ -55,9 +55,9 @@ class RadarSegmenter:
         """(prob [C, A, R'] uint8 = round(p * 255), {variant: masked power [A, R] uint8})."""
         prob = self.probabilities(power)
         prob_u8 = np.round(prob * 255.0).astype(np.uint8)
-        hit = unpool_range(prob >= self.threshold, self.range_pool, power.shape[1])  # [C, A, R] bool
+        hit = prob >= self.threshold  # [C, A, R'] on the pooled grid
         images = {}
         for name, idx in self.variants.items():
-            keep = hit[idx].any(axis=0)
-            images[name] = np.where(keep, power, 0).astype(np.uint8)
+            keep = unpool_range(hit[idx].any(axis=0), self.range_pool, power.shape[1])  # [A, R] bool
+            images[name] = power * keep  # uint8 * bool stays uint8
         return prob_u8, images
