@@ -190,8 +190,8 @@ train:
   warmup_steps: 50           # linear learning-rate warm-up steps
 
 segment_radar:
-  window_bins: 448           # sliding window along range (pooled bins), over the whole range (840 = 2 windows)
-  overlap: 0.125             # fraction of each window shared with the next (blended)
+  window_bins: 424           # sliding window along range (pooled bins), over the whole range (840 = 2 windows)
+  overlap: 0.02              # fraction of each window shared with the next (blended; 8 bins at 424)
   batch: 8                   # windows per forward pass
   threads: 0                 # torch threads; 0 = all cores
   compress_level: 1          # zstd level of radar_seg.zarr

@@ -1,66 +1,74 @@
-"""Bench: render_bev scans/s (target >= 50) and segment_radar full scans/s (target >= 8) at default params.
+"""Bench: the render_bev and segment_radar *stages* end to end (PNG read, compute, zarr writes), in scans/s,
+at the params.yaml defaults (targets: render_bev >= 50, segment_radar >= 8 full scans/s on 2 cores).
 
-Uses the tests' tiny moving world at Boreas size (400 azimuths, 1344 raw bins = 80 m), 2 torch threads.
+By default on the tests' moving world at Boreas size (400 azimuths x 3360 raw bins), written to a temporary
+folder; ``--sequence NAME`` times the stages on a real sequence of ``data/raw`` instead (its labels from
+``data/work/labels``), writing to a temporary work folder. segment_radar uses an untrained model of the
+default architecture (speed does not depend on the weights).
 """
 
 from __future__ import annotations
 
+import argparse
+import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-import torch
+import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
-from pipeline.config import Params  # noqa: E402
-from pipeline.io.sequence import open_sequence  # noqa: E402
-from pipeline.radarseg.bev import PolarGrid, PoseTrack, SequenceRenderer  # noqa: E402
-from pipeline.radarseg.segment import RadarSegmenter  # noqa: E402
+from pipeline.radarseg.train import save_model  # noqa: E402
 from pipeline.radarseg.unet import RadarUNet, UNetSpec  # noqa: E402
-from pipeline.store import Ragged, open_store  # noqa: E402
+from stages import render_bev, segment_radar  # noqa: E402
 from tests.radarseg_world import write_world  # noqa: E402
 
 
 def main() -> None:
-    torch.set_num_threads(2)
-    p = Params()
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sequence", help="time the stages on this real sequence (data/raw/<sequence>)")
+    ap.add_argument("--scans", type=int, default=48, help="scans of the synthetic moving world")
+    args = ap.parse_args()
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
     with tempfile.TemporaryDirectory() as d:
-        root, lab_path = write_world(Path(d) / "raw", Path(d) / "work" / "labels.zarr", radar_scans=8, azimuths=400, bins=3360)
-        seq = open_sequence(root)
-        lab = open_store(lab_path)
-        lab_t = np.asarray(lab["t_us"][:])
-        label, keep = Ragged(lab, "label"), Ragged(lab, "keep")
-        idx = {int(t): i for i, t in enumerate(seq.lidar_times_us)}
-        rp, lp = seq.radar_poses(), seq.lidar_poses()
-        scans = [seq.radar(i) for i in range(len(seq.radar_times_us))]
-        grid = PolarGrid(scans[0].num_bins, scans[0].resolution_m, p.render_bev.range_pool,
-                         p.render_bev.min_range_m, p.render_bev.max_range_m)
-        rend = SequenceRenderer(grid, PoseTrack(rp.t_us, rp.T_enu_sensor()), PoseTrack(lp.t_us, lp.T_enu_sensor()),
-                                lab_t, lambda j: (label[j], keep[j]), lambda t: seq.lidar(idx[t]))
+        d = Path(d)
+        work = d / "work"
+        if args.sequence:
+            seq = args.sequence
+            raw = ROOT / params["data"]["raw_dir"]
+            (work / "labels").mkdir(parents=True)
+            (work / "labels" / f"{seq}.zarr").symlink_to(ROOT / params["data"]["work_dir"] / "labels" / f"{seq}.zarr")
+        else:
+            seq, raw = "bench", d / "raw"
+            write_world(raw / seq, work / "labels" / f"{seq}.zarr", radar_scans=args.scans, azimuths=400, bins=3360)
+        params["data"].update(raw_dir=str(raw), work_dir=str(work), sequences=[seq], train=[seq], test=[seq])
+        if not args.sequence:
+            params["render_bev"]["max_range_m"] = 80.0
+        pfile = d / "params.yaml"
+        pfile.write_text(yaml.safe_dump(params))
+        n = len(list((raw / seq / "radar").glob("*.png")))
+
         t0 = time.perf_counter()
-        for s in scans:
-            rend.render(s)
+        render_bev.main(sequence=seq, params_path=pfile)
         dt = time.perf_counter() - t0
-        print(f"render_bev: {len(scans) / dt:.1f} scans/s (400 x 3360 raw bins, pool {grid.range_pool}, "
-              f"decoded scans, ~2.7k labelled points per lidar scan)")
+        pool = params["render_bev"]["range_pool"]
+        print(f"render_bev stage: {n / dt:.1f} scans/s ({n} scans of {seq}, pool {pool}, with PNG read + zarr write)")
+
+        tp = params["train"]
+        spec = UNetSpec(tp["width"], tp["depth"])
+        mdir = d / "model"
+        mdir.mkdir()
+        save_model(mdir / "model.pt", RadarUNet(spec), spec, {"range_pool": pool, "window_bins": tp["window_bins"]})
         t0 = time.perf_counter()
-        for i in range(len(scans)):
-            seq.radar(i)
-        print(f"radar PNG read: {len(scans) / (time.perf_counter() - t0):.1f} scans/s")
-        tp, sp = p.train, p.segment_radar
-        model = RadarUNet(UNetSpec(tp.width, tp.depth)).eval()
-        seg = RadarSegmenter(model, range_pool=grid.range_pool, window_bins=sp.window_bins, overlap=sp.overlap,
-                             batch=sp.batch, threshold=sp.threshold, variants=sp.variants)
-        seg.segment(scans[0].power)
-        t0 = time.perf_counter()
-        for s in scans:
-            seg.segment(s.power)
+        segment_radar.main(sequence=seq, params_path=pfile, model_dir=mdir)
         dt = time.perf_counter() - t0
-        print(f"segment_radar: {len(scans) / dt:.1f} full scans/s (400 x 3360 raw = 400 x {grid.num_bins} pooled, "
-              f"width {tp.width}, depth {tp.depth}, window {sp.window_bins}, overlap {sp.overlap})")
+        sp = params["segment_radar"]
+        print(f"segment_radar stage: {n / dt:.1f} full scans/s ({n} scans, width {spec.width}, depth {spec.depth}, "
+              f"window {sp['window_bins']}, overlap {sp['overlap']}, with PNG read + 3 masked images + zarr write)")
+        shutil.rmtree(work, ignore_errors=True)
 
 
 if __name__ == "__main__":

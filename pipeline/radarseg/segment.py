@@ -26,7 +26,10 @@ class RadarSegmenter:
         threshold: float = 0.5,
         variants: dict[str, list[str]] | None = None,
     ):
-        self.model, self.range_pool, self.window, self.overlap = model, int(range_pool), window_bins, overlap
+        from pipeline.radarseg.unet import prepare_for_inference
+
+        self.model = prepare_for_inference(model)
+        self.range_pool, self.window, self.overlap = int(range_pool), window_bins, overlap
         self.batch, self.threshold = batch, threshold
         classes = list(model.spec.classes)
         self.variants: dict[str, np.ndarray] = {}

@@ -59,6 +59,8 @@ def predict_scan(
         for i in range(0, len(starts), batch):
             chunk = starts[i : i + batch]
             inp = torch.stack([xt[:, s : s + window] for s in chunk]).unsqueeze(1)  # [b, 1, A', W]
+            if getattr(model, "channels_last", False):
+                inp = inp.contiguous(memory_format=torch.channels_last)
             prob = torch.sigmoid(model(inp)).numpy()  # [b, C, A', W]
             if acc is None:
                 acc = np.zeros((prob.shape[1], x.shape[0], Rp), dtype=np.float32)
