@@ -78,6 +78,20 @@ def test_footprint_pooling_and_foreground_windows():
     assert lr_factor(10, 100, "cosine", 10) == pytest.approx(1.0) and lr_factor(99, 100, "cosine", 10) < 0.02
 
 
+def test_inference_copy_matches_model():
+    from pipeline.radarseg.unet import RadarUNet, UNetSpec, prepare_for_inference
+
+    torch.manual_seed(0)
+    m = RadarUNet(UNetSpec(4, 2))
+    m.train()
+    m(torch.rand(2, 1, 16, 32) * 255)  # move the batch-norm statistics away from their initial values
+    m.eval()
+    x = torch.rand(2, 1, 16, 32) * 255
+    with torch.no_grad():
+        assert torch.allclose(prepare_for_inference(m)(x.contiguous(memory_format=torch.channels_last)), m(x),
+                              atol=1e-4)
+
+
 def test_prefetch_and_batch_writer(tmp_path):
     import zarr
 

@@ -13,13 +13,13 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 
-def prefetch(read: Callable[[int], object], n: int, *, ahead: int = 4) -> Iterator[object]:
-    """Yield ``read(0) .. read(n - 1)`` in order, computing up to ``ahead`` of them in a thread."""
+def prefetch(read: Callable[[int], object], n: int, *, ahead: int = 4, workers: int = 2) -> Iterator[object]:
+    """Yield ``read(0) .. read(n - 1)`` in order, computing up to ``ahead`` of them in ``workers`` threads."""
     if ahead <= 0:
         for i in range(n):
             yield read(i)
         return
-    with ThreadPoolExecutor(1, thread_name_prefix="prefetch") as pool:
+    with ThreadPoolExecutor(max(1, workers), thread_name_prefix="prefetch") as pool:
         pending: deque[Future] = deque()
         nxt = 0
         while nxt < n and len(pending) < ahead:
