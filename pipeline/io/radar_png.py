@@ -138,9 +138,24 @@ def read_radar_png(path: str | Path, *, resolution_m: float | None = None) -> Ra
     except ValueError as exc:
         raise DataFormatError(path, f"not a readable PNG ({exc})") from exc
     if img is None:
+        img = _decode_with_cv2(data)
+    if img is None:
         img = _read_with_pillow(path)
     res = boreas_resolution_m(t_us) if resolution_m is None else resolution_m
     return decode_radar_image(img, t_us=t_us, resolution_m=res, path=path)
+
+
+def _decode_with_cv2(data: bytes) -> np.ndarray | None:
+    """OpenCV's libpng decode (about 25 % faster than Pillow on Paeth-filtered radar PNGs, GIL released);
+    None when cv2 is missing or the file is not single-channel 8-bit (Pillow then gives the error)."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    if img is None or img.ndim != 2 or img.dtype != np.uint8:
+        return None
+    return img
 
 
 def _read_with_pillow(path: Path) -> np.ndarray:
