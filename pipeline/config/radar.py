@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from pipeline.config.base import Section
@@ -17,6 +19,13 @@ class RenderBevParams(Section):
     time_quantum_us: int = Field(
         1000, ge=1, description="point/azimuth times rounded to this for pose lookup"
     )
+    label_azimuth_halfwidth_deg: float = Field(
+        0.9, ge=0, description="each LiDAR point labels the azimuth rows within this angle (beam half-width)"
+    )
+    label_range_halfwidth_m: float = Field(
+        0.5, ge=0, description="each LiDAR point labels the range bins within this distance"
+    )
+    compress_level: int = Field(1, ge=0, le=9, description="zstd level of the bev.zarr arrays")
 
     @model_validator(mode="after")
     def _range_order(self) -> RenderBevParams:
@@ -48,6 +57,11 @@ class TrainParams(Section):
     )
     val_scans: int = Field(8, ge=1, description="validation scans evaluated per epoch (evenly spaced)")
     threads: int = Field(0, ge=0, description="torch threads per process; 0 = cores / processes")
+    foreground_fraction: float = Field(
+        0.0, ge=0, le=1, description="share of windows placed around a labelled bin (class-balanced)"
+    )
+    lr_schedule: Literal["constant", "cosine"] = Field("constant", description="learning-rate schedule")
+    warmup_steps: int = Field(0, ge=0, description="linear learning-rate warm-up steps")
 
     @model_validator(mode="after")
     def _window_fits(self) -> TrainParams:
@@ -73,6 +87,8 @@ class SegmentRadarParams(Section):
         },
         description="masked radar image name -> classes whose bins are kept",
     )
+    threads: int = Field(0, ge=0, description="torch threads; 0 = all cores")
+    compress_level: int = Field(1, ge=0, le=9, description="zstd level of radar_seg.zarr")
 
 
 class EvaluateSegmentationParams(Section):
