@@ -81,7 +81,14 @@ def main(
         {"sequence": s, "t_us_sum": int(st.t_us.sum()), "scans": len(st), "attrs": dict(st.group.attrs)}
         for s, st in zip(params.data.train, stores, strict=True)
     ]
-    ident = {"train": p.model_dump(exclude={"threads", "epochs"}), "data": data_id, "world": world}
+    # the arrays' content too: re-rendered labels (same scans, same attrs) must not resume an old run
+    content = {"train": train_set.digest(), "val": val_set.digest()}
+    ident = {
+        "train": p.model_dump(exclude={"threads", "epochs"}),
+        "data": data_id,
+        "content": content,
+        "world": world,
+    }
     fingerprint = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()
 
     live = None

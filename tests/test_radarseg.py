@@ -186,6 +186,25 @@ def test_train_resume_segment_evaluate(project):
     assert len(list((project / "data/reports/segmentation").glob("*.png"))) == 3
 
 
+def test_train_does_not_resume_on_changed_labels(project, tmp_path):
+    """Re-rendered labels keep the scan times and store attributes; the checkpoint must still not resume."""
+    import shutil
+
+    import zarr
+
+    proj = tmp_path / "proj"
+    shutil.copytree(project, proj, ignore=shutil.ignore_patterns("radar_seg", "reports", "metrics"))
+    r = _run(["stages.train"], proj)
+    assert r.returncode == 0 and "resuming" in r.stderr, r.stderr  # same data: resumes (nothing left to do)
+    z = zarr.open_group(str(proj / "data/work/bev/seqA.zarr"), mode="r+")
+    lab = z["labels"][0]
+    lab[1, :8, 40:60] ^= 1  # a few supervised vegetation bins of the first scan flipped
+    z["labels"][0] = lab
+    r = _run(["stages.train"], proj)
+    assert r.returncode == 0, r.stderr
+    assert "resuming" not in r.stderr and "another configuration or data" in r.stderr, r.stderr
+
+
 def test_ddp_two_processes(project, tmp_path):
     r = subprocess.run([PY, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29561", "-m",
                         "stages.train", "--out-dir", str(tmp_path / "m"), "--checkpoint-dir", str(tmp_path / "c"),

@@ -8,6 +8,8 @@ Layout (one chunk per scan): ``t_us`` [S] int64, ``power`` [S, A, R'] uint8 (ran
 
 from __future__ import annotations
 
+import hashlib
+
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -125,6 +127,14 @@ class BevSet:
 
     def __len__(self) -> int:
         return int(self.power.shape[0])
+
+    def digest(self) -> str:
+        """Content hash of the power, labels and mask (a resume must see the very same training data)."""
+        h = hashlib.blake2b(digest_size=16)
+        for a in (self.power, self.labels, self.mask):
+            h.update(str((a.dtype, a.shape)).encode())
+            h.update(np.ascontiguousarray(a).data)
+        return h.hexdigest()
 
 
 def load_sets(stores: list[BevStore], val_fraction: float) -> tuple[BevSet, BevSet]:
