@@ -36,6 +36,14 @@ def main(
     live_dir: Annotated[Path, typer.Option(help="dvclive folder: per-epoch metrics and plots")] = Path(
         "data/live/train"
     ),
+    max_epochs: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            help="stop after this many epochs in this run (a job with a time limit); the next run resumes. "
+            "An unfinished run writes the checkpoint but no model",
+        ),
+    ] = None,
 ) -> None:
     """Train the polar U-Net with focal + dice on random range windows inside LiDAR range."""
     import torch
@@ -83,8 +91,9 @@ def main(
     ]
     # the arrays' content too: re-rendered labels (same scans, same attrs) must not resume an old run
     content = {"train": train_set.digest(), "val": val_set.digest()}
+    # more epochs continue a constant schedule exactly, but change every step of a cosine one
     ident = {
-        "train": p.model_dump(exclude={"threads", "epochs"}),
+        "train": p.model_dump(exclude={"threads", "epochs"} if p.lr_schedule == "constant" else {"threads"}),
         "data": data_id,
         "content": content,
         "world": world,
@@ -119,7 +128,19 @@ def main(
         on_epoch=on_epoch if live else None,
         rank=rank,
         world=world,
+        max_epochs=max_epochs,
     )
+    if len(history) < p.epochs:
+        if rank == 0:
+            live.end()
+            log.warning(
+                "stopped after epoch %d of %d (--max-epochs %d): no model written; rerun to resume from %s",
+                len(history),
+                p.epochs,
+                max_epochs,
+                checkpoint_dir,
+            )
+        return
     if rank == 0:
         train_time = time.perf_counter() - t0
         g = stores[0].grid

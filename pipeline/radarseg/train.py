@@ -167,10 +167,13 @@ def train(
     on_epoch: Callable[[int, dict], None] | None = None,
     rank: int = 0,
     world: int = 1,
+    max_epochs: int | None = None,
 ) -> tuple[object, list[dict]]:
     """Train and return (model, history); history holds one dict of metrics per epoch.
 
     ``on_epoch(epoch, metrics)`` is called on rank 0 for every epoch, replayed ones included.
+    ``max_epochs`` stops this call after that many new epochs (a job with a wall-time limit); the
+    next call with the same fingerprint resumes, so ``len(history) < cfg.epochs`` means unfinished.
     """
     import torch
 
@@ -215,7 +218,8 @@ def train(
     fg = ForegroundIndex(train_set) if n_fg else None
     total_steps = cfg.epochs * cfg.steps_per_epoch
     lr_factor(0, total_steps, cfg.lr_schedule, cfg.warmup_steps)  # unknown schedule: fail before training
-    for epoch in range(len(history), cfg.epochs):
+    last = cfg.epochs if max_epochs is None else min(cfg.epochs, len(history) + max_epochs)
+    for epoch in range(len(history), last):
         t0 = time.perf_counter()
         rng = np.random.default_rng([cfg.seed, epoch])
         net.train()
