@@ -101,6 +101,7 @@ stages:
         - pipeline/radarseg/se3.py
         - pipeline/radarseg/data.py
         - pipeline/radarseg/pipelining.py
+        - pipeline/radarseg/render_sequence.py
         - data/raw/${item}
         - ${data.work_dir}/labels/${item}.zarr
       params:
@@ -114,6 +115,8 @@ stages:
         - render_bev.time_quantum_us
         - render_bev.label_azimuth_halfwidth_deg
         - render_bev.label_range_halfwidth_m
+        - render_bev.accumulate_static_ms
+        - render_bev.static_vote
         - render_bev.compress_level
       outs:
         - ${data.work_dir}/bev/${item}.zarr

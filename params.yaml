@@ -167,6 +167,10 @@ render_bev:
   time_quantum_us: 1000      # point/azimuth times rounded to this before pose interpolation (us)
   label_azimuth_halfwidth_deg: 0.9  # each LiDAR point labels the azimuth rows within this angle (radar beam half-width)
   label_range_halfwidth_m: 0.5  # ... and the range bins within this distance (radar range spread); 0/0 = one bin
+  accumulate_static_ms: 500.0  # vegetation and building also from every LiDAR scan within this time of the azimuth
+                             # (static, so the INS poses place them; vehicles move: nearest scan only). 0 = off
+  static_vote: true          # per footprint cell, the static class with fewer accumulated points is dropped
+                             # (outvotes one scan's segmenter errors; bench/bev_label_quality.py)
   compress_level: 1          # zstd level of bev.zarr (1: fast, nearly as small on sparse labels)
 
 train:
@@ -178,7 +182,7 @@ train:
   beta2: 0.999               # AdamW beta2
   width: 8                   # channels of the first U-Net level, doubling per level
   depth: 3                   # U-Net levels (azimuths and windows must be multiples of 2**depth)
-  epochs: 12                 # epochs (a checkpoint after each; a rerun resumes from the last)
+  epochs: 16                 # epochs (a checkpoint after each; a rerun resumes from the last)
   steps_per_epoch: 100       # optimiser steps per epoch (12 x 100 steps: about 6 min on 2 cores)
   batch_size: 8              # range windows per step, summed over all processes
   window_bins: 64            # training window along range, in pooled bins, inside LiDAR range

@@ -52,6 +52,49 @@ def test_losses_and_iou_against_references():
     assert np.isnan(iou_per_class(pred[:1, :1], np.zeros((1, 1, 8, 16), bool), class_axis=1)[0])
 
 
+def _static_scene():
+    """A radar scan at rest (identity poses) and a helper making LiDAR scans of given points/classes/times."""
+    from pipeline.io.radar_png import RadarScan, azimuth_to_encoder
+    from pipeline.radarseg.bev import LabelledLidarScan, PolarGrid, PoseTrack
+
+    A = 40
+    az = (np.arange(A) + 0.5) / A * 2 * np.pi
+    scan = RadarScan(t_us=1_000_000, azimuth_t_us=1_000_000 + np.arange(A, dtype=np.int64) * 6000,
+                     encoder=azimuth_to_encoder(az), valid=np.ones(A, bool),
+                     power=np.zeros((A, 200), np.uint8), resolution_m=0.1)
+    track = PoseTrack(np.array([0, 10_000_000]), np.stack([np.eye(4)] * 2))
+    grid = PolarGrid(num_bins_raw=200, resolution_m=0.1, max_range_m=20.0)
+
+    def lidar(t_us, xy, cls):
+        xyz = np.c_[np.asarray(xy, float), np.zeros(len(xy))]
+        return LabelledLidarScan(t_us, xyz, np.full(len(xy), t_us, np.int64), np.asarray(cls, np.uint8))
+
+    return scan, track, grid, lidar
+
+
+def test_render_accumulates_static_classes_only_and_votes():
+    from pipeline.radarseg.bev import render_scan
+
+    scan, track, grid, lidar = _static_scene()
+    near = lidar(1_100_000, [[5.0, 0.3]], [3])  # nearest scan to every azimuth: a building point
+    far = lidar(1_500_000, [[10.0, 0.6], [0.6, 12.0]], [2, 1])  # 0.4-0.5 s off: vegetation, vehicle
+    kw = dict(max_gap_us=200_000)
+    lab0, mask = render_scan(scan, [near, far], track, track, grid, **kw)
+    assert lab0[2].sum() == 1 and lab0[1].sum() == 0 and lab0[0].sum() == 0  # nearest scan only
+    lab1, _ = render_scan(scan, [near, far], track, track, grid, accumulate_us=600_000, **kw)
+    assert lab1[1, 0, 100] == 1 and lab1[2].sum() == 1  # static vegetation joins ...
+    assert lab1[0].sum() == 0  # ... a (moving) vehicle of another scan does not
+    # vote: three scans say building, one says vegetation in the same cell -> vegetation dropped
+    scans = [lidar(1_100_000 + 100_000 * k, [[7.0, 0.4]], [3 if k < 3 else 2]) for k in range(4)]
+    kw.update(accumulate_us=600_000, footprint_rows=1, footprint_bins=1)
+    no_vote, _ = render_scan(scan, scans, track, track, grid, **kw)
+    voted, _ = render_scan(scan, scans, track, track, grid, vote=True, **kw)
+    assert no_vote[1].sum() == 9 and no_vote[2].sum() == 9
+    assert voted[1].sum() == 0 and voted[2].sum() == 9
+    tie, _ = render_scan(scan, scans[::3], track, track, grid, vote=True, **kw)  # 1 vs 1: both kept
+    assert tie[1].sum() == 9 and tie[2].sum() == 9
+
+
 def test_footprint_pooling_and_foreground_windows():
     from pipeline.radarseg.bev import paint_footprint, pool_power
     from pipeline.radarseg.data import BevSet
@@ -158,14 +201,13 @@ def test_train_resume_segment_evaluate(project):
     assert r.returncode == 0, r.stderr
     full = torch.load(project / "data/models/unet/model.pt", weights_only=False)
     assert len(full["history"]) == 2
-    # resume: one epoch, then extend to two; must equal the uninterrupted run
+    # interrupted after one epoch, then resumed: must equal the uninterrupted run
     import shutil
 
     shutil.rmtree(project / "data/models")
-    p = yaml.safe_load((project / "params.yaml").read_text())
-    p["train"]["epochs"] = 1
-    (project / "p1.yaml").write_text(yaml.safe_dump(p))
-    assert _run(["stages.train", "--params", "p1.yaml"], project).returncode == 0
+    r = _run(["stages.train", "--max-epochs", "1"], project)
+    assert r.returncode == 0 and "stopped after epoch 1 of 2" in r.stderr, r.stderr
+    assert not (project / "data/models/unet/model.pt").exists()
     r = _run(["stages.train"], project)
     assert r.returncode == 0 and "resuming" in r.stderr, r.stderr
     resumed = torch.load(project / "data/models/unet/model.pt", weights_only=False)
@@ -196,6 +238,13 @@ def test_train_does_not_resume_on_changed_labels(project, tmp_path):
     shutil.copytree(project, proj, ignore=shutil.ignore_patterns("radar_seg", "reports", "metrics"))
     r = _run(["stages.train"], proj)
     assert r.returncode == 0 and "resuming" in r.stderr, r.stderr  # same data: resumes (nothing left to do)
+    # more epochs change every step of the cosine schedule: a new run, not a continuation
+    p = yaml.safe_load((proj / "params.yaml").read_text())
+    p["train"]["epochs"] = 3
+    (proj / "p3.yaml").write_text(yaml.safe_dump(p))
+    shutil.copytree(proj / "data/models/unet_checkpoints", proj / "c3")
+    r = _run(["stages.train", "--params", "p3.yaml", "--out-dir", "m3", "--checkpoint-dir", "c3"], proj)
+    assert "resuming" not in r.stderr and "another configuration or data" in r.stderr, r.stderr
     z = zarr.open_group(str(proj / "data/work/bev/seqA.zarr"), mode="r+")
     lab = z["labels"][0]
     lab[1, :8, 40:60] ^= 1  # a few supervised vegetation bins of the first scan flipped

@@ -25,6 +25,17 @@ class RenderBevParams(Section):
     label_range_halfwidth_m: float = Field(
         0.5, ge=0, description="each LiDAR point labels the range bins within this distance"
     )
+    accumulate_static_ms: float = Field(
+        0.0,
+        ge=0,
+        description="static classes (vegetation, building) also come from every LiDAR scan within "
+        "this time of the azimuth (ms); vehicles only from the nearest scan",
+    )
+    static_vote: bool = Field(
+        False,
+        description="in each footprint-sized cell, static points of the class with fewer points "
+        "(vegetation vs building) are dropped: one scan's segmenter error is outvoted by its neighbours",
+    )
     compress_level: int = Field(1, ge=0, le=9, description="zstd level of the bev.zarr arrays")
 
     @model_validator(mode="after")

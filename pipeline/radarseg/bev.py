@@ -79,6 +79,15 @@ class LabelledLidarScan:
             label=label[sel].astype(np.uint8),
         )
 
+    def world(self, lidar_track: PoseTrack) -> np.ndarray:
+        """[N, 3] float64 points in the world (ENU) frame, each moved by the pose at its own time;
+        computed once per scan (a LiDAR scan serves several radar scans)."""
+        enu = getattr(self, "_enu", None)
+        if enu is None:
+            enu = _transform(lidar_track.at(self.t_point_us), self.xyz) if len(self.xyz) else self.xyz
+            self._enu = enu
+        return enu
+
 
 class PoseTrack:
     """A sensor's poses ``T_enu_sensor`` at knot times, interpolated in SE(3) on demand.
@@ -158,6 +167,31 @@ def paint_footprint(
     labels[c, a, b] = 1
 
 
+def static_vote(
+    cls: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    ok: np.ndarray,
+    num_bins: int,
+    static_classes: tuple[int, ...],
+    cell_rows: int,
+    cell_bins: int,
+) -> np.ndarray:
+    """[N] bool: False for the static points outvoted in their cell (``cell_rows`` x ``cell_bins`` bins)
+    by another static class; ties keep both. Non-static points are always True."""
+    out = np.ones(len(cls), dtype=bool)
+    st = ok & np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
+    if not st.any():
+        return out
+    key = (a[st] // cell_rows) * (num_bins // cell_bins + 1) + b[st] // cell_bins
+    cell, inv = np.unique(key, return_inverse=True)
+    k = np.searchsorted(np.asarray(static_classes), cls[st])
+    counts = np.zeros((len(cell), len(static_classes)), dtype=np.int64)
+    np.add.at(counts, (inv, k), 1)
+    out[st] = counts[inv, k] >= counts[inv].max(axis=1)
+    return out
+
+
 def _transform(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3]
 
@@ -172,6 +206,9 @@ def render_scan(
     max_gap_us: int = 100_000,
     footprint_rows: int = 0,
     footprint_bins: int = 0,
+    accumulate_us: int = 0,
+    static_classes: tuple[int, ...] = (2, 3),
+    vote: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
 
@@ -193,15 +230,19 @@ def render_scan(
     seen = gap[np.arange(A), nearest] <= max_gap_us
     mask[:] = (seen & scan.valid)[:, None] & grid.supervised_bins()[None, :]
 
-    # local frame: the radar at the scan's own time (keeps ENU magnitudes out of the arithmetic)
+    # local frame: the radar at the scan's own time (float64 ENU keeps 1e-9 m; local keeps magnitudes small)
     origin = inverse(radar_track.at(np.array([scan.t_us]))[0])
-    xyz = np.concatenate([s.xyz for s in lidar_scans])
+    xyz = np.concatenate([s.world(lidar_track) for s in lidar_scans])
     if len(xyz) == 0:
         return labels, mask
-    t_p = np.concatenate([s.t_point_us for s in lidar_scans])
     cls = np.concatenate([s.label for s in lidar_scans])
     src = np.concatenate([np.full(len(s.xyz), j, dtype=np.int64) for j, s in enumerate(lidar_scans)])
-    p_local = _transform(lidar_track.at(t_p, origin), xyz)  # radar frame at scan time
+    p_local = xyz @ origin[:3, :3].T + origin[:3, 3]  # radar frame at scan time
+    # drop points far outside the supervised ring before the per-azimuth work (margin: 5 m of ego
+    # motion within one sweep, more than 15 m/s x 0.25 s)
+    r0 = np.hypot(p_local[:, 0], p_local[:, 1])
+    near_ring = (r0 >= grid.min_range_m - 5.0) & (r0 < grid.max_range_m + 5.0)
+    p_local, cls, src = p_local[near_ring], cls[near_ring], src[near_ring]
     # first guess of the azimuth from the scan-time frame, then move each point to its azimuth's time
     a0 = nearest_azimuth(np.arctan2(p_local[:, 1], p_local[:, 0]), az)
     T_local_radar = radar_track.at(az_t, origin)  # [A, 4, 4] radar at each azimuth time, local frame
@@ -210,7 +251,13 @@ def render_scan(
     a = nearest_azimuth(np.arctan2(p[:, 1], p[:, 0]), az)
     r = np.hypot(p[:, 0], p[:, 1])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
-    ok = (src == nearest[a]) & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
+    from_scan = src == nearest[a]
+    if accumulate_us > 0:  # static classes also from every scan within accumulate_us of the azimuth
+        near = np.abs(cand_t[src] - az_t[a]) <= accumulate_us
+        from_scan |= near & np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
+    ok = from_scan & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
+    if vote:
+        ok &= static_vote(cls, a, b, ok, Rp, static_classes, 2 * footprint_rows + 1, 2 * footprint_bins + 1)
     paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, footprint_bins)
     labels &= mask[None]
     return labels, mask
@@ -236,7 +283,10 @@ class SequenceRenderer:
         max_gap_us: int = 100_000,
         footprint_rows: int = 0,
         footprint_bins: int = 0,
+        accumulate_us: int = 0,
+        vote: bool = False,
     ):
+        self.accumulate_us, self.vote = int(accumulate_us), bool(vote)
         self.footprint_rows, self.footprint_bins = int(footprint_rows), int(footprint_bins)
         self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
         self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
@@ -253,8 +303,9 @@ class SequenceRenderer:
 
     def candidates(self, scan: RadarScan) -> list[int]:
         """Labelled LiDAR scans within ``max_gap_us`` of any azimuth of ``scan``."""
-        lo = int(scan.azimuth_t_us.min()) - self.max_gap_us
-        hi = int(scan.azimuth_t_us.max()) + self.max_gap_us
+        reach = max(self.max_gap_us, self.accumulate_us)
+        lo = int(scan.azimuth_t_us.min()) - reach
+        hi = int(scan.azimuth_t_us.max()) + reach
         i0, i1 = np.searchsorted(self.labels_t_us, [lo, hi + 1])
         return list(range(int(i0), int(i1)))
 
@@ -272,5 +323,7 @@ class SequenceRenderer:
             max_gap_us=self.max_gap_us,
             footprint_rows=self.footprint_rows,
             footprint_bins=self.footprint_bins,
+            accumulate_us=self.accumulate_us,
+            vote=self.vote,
         )
         return pool_power(scan.power, self.grid.range_pool), labels, mask

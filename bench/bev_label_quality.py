@@ -1,0 +1,98 @@
+"""Bench: how well the rendered LiDAR supervision matches the radar ground truth, per class, for a grid of
+``render_bev`` settings (static-class accumulation window x range footprint), on real sequences of ``data/``.
+
+Needs a finished ``refine_labels`` (``data/work/labels``) and the synthetic world's radar ground truth. It scores
+what ``evaluate_segmentation`` calls ``labels_vs_gt``: IoU of the label channels vs ``groundtruth/radar`` inside the
+supervision mask, at raw range resolution. It also prints the labelled share of the mask (label density) and the
+render speed. Ground truth is used here to *choose* the defaults (on the training sequences), never by a stage.
+
+    python bench/bev_label_quality.py --sequence boreas-2024-06-03-10-15 --accumulate 0 250 500 --every 4
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from pipeline.config import Params  # noqa: E402
+from pipeline.io.groundtruth import read_radar_mask_png  # noqa: E402
+from pipeline.io.sequence import open_sequence  # noqa: E402
+from pipeline.radarseg import CLASSES  # noqa: E402
+from pipeline.radarseg.bev import unpool_range  # noqa: E402
+from pipeline.radarseg.evaluate import gt_channels  # noqa: E402
+from pipeline.radarseg.metrics import IoUAccumulator  # noqa: E402
+from pipeline.radarseg.render_sequence import open_renderer  # noqa: E402
+from stages.common import load_params  # noqa: E402
+
+
+def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, float, float]:
+    """(IoU per class, labelled share of the mask per class, scans/s) of one sequence at ``params``."""
+    seq = open_sequence(Path(params.data.raw_dir) / sequence, params.data.dataset)
+    renderer, _ = open_renderer(seq, params.data.store("labels", sequence), params.render_bev)
+    grid = renderer.grid
+    acc = IoUAccumulator(len(CLASSES))
+    share = np.zeros(len(CLASSES))
+    n_mask = 0
+    gt_dir = seq.root / "groundtruth" / "radar"
+    elapsed = 0.0
+    idx = range(0, len(seq.radar_times_us), every)
+    for i in idx:
+        scan = seq.radar(i)
+        t0 = time.perf_counter()
+        _, labels, mask = renderer.render(scan)
+        elapsed += time.perf_counter() - t0
+        gt = gt_channels(read_radar_mask_png(gt_dir / f"{int(scan.t_us)}.png"))
+        R = gt.shape[2]
+        m = unpool_range(mask.astype(bool), grid.range_pool, R)
+        acc.add(unpool_range(labels.astype(bool), grid.range_pool, R), gt, m)
+        share += labels.reshape(len(CLASSES), -1).sum(1)
+        n_mask += int(mask.sum())
+    return acc.iou(), share / max(n_mask, 1), len(idx) / elapsed
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sequence", nargs="+", required=True, help="sequences of data/raw with groundtruth/radar")
+    ap.add_argument("--accumulate", nargs="+", type=float, default=[0.0, 250.0, 500.0, 1000.0],
+                    help="render_bev.accumulate_static_ms values")
+    ap.add_argument("--range-halfwidth", nargs="+", type=float, default=None,
+                    help="render_bev.label_range_halfwidth_m values (default: params.yaml's)")
+    ap.add_argument("--azimuth-halfwidth", nargs="+", type=float, default=None,
+                    help="render_bev.label_azimuth_halfwidth_deg values (default: params.yaml's)")
+    ap.add_argument("--vote", nargs="+", type=int, default=None, help="render_bev.static_vote values (0/1)")
+    ap.add_argument("--every", type=int, default=4, help="score every n-th radar scan")
+    ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
+    args = ap.parse_args()
+    base = load_params(args.params)
+    rhw = args.range_halfwidth or [base.render_bev.label_range_halfwidth_m]
+    ahw = args.azimuth_halfwidth or [base.render_bev.label_azimuth_halfwidth_deg]
+    votes = args.vote if args.vote is not None else [int(base.render_bev.static_vote)]
+    print(f"{'accumulate_ms':>13} {'range_hw_m':>10} {'az_hw_deg':>9} {'vote':>4} | " + " ".join(f"{'IoU ' + c:>14}" for c in CLASSES)
+          + " | " + " ".join(f"{'share ' + c[:4]:>10}" for c in CLASSES) + " | scans/s")
+    for acc_ms, hw, ah, vote in itertools.product(args.accumulate, rhw, ahw, votes):
+        p = base.model_copy(deep=True)
+        p.render_bev.accumulate_static_ms = acc_ms
+        p.render_bev.label_range_halfwidth_m = hw
+        p.render_bev.label_azimuth_halfwidth_deg = ah
+        p.render_bev.static_vote = bool(vote)
+        ious, shares, rates = [], [], []
+        for s in args.sequence:
+            iou, share, rate = score(p, s, args.every)
+            ious.append(iou)
+            shares.append(share)
+            rates.append(rate)
+        iou, share = np.mean(ious, 0), np.mean(shares, 0)
+        print(f"{acc_ms:>13.0f} {hw:>10.2f} {ah:>9.2f} {vote:>4d} | " + " ".join(f"{v:>14.3f}" for v in iou)
+              + " | " + " ".join(f"{v:>10.4f}" for v in share) + f" | {np.mean(rates):7.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
