@@ -75,8 +75,9 @@ def main() -> None:
     rhw = args.range_halfwidth or [base.render_bev.label_range_halfwidth_m]
     ahw = args.azimuth_halfwidth or [base.render_bev.label_azimuth_halfwidth_deg]
     votes = args.vote if args.vote is not None else [int(base.render_bev.static_vote)]
-    print(f"{'accumulate_ms':>13} {'range_hw_m':>10} {'az_hw_deg':>9} {'vote':>4} | " + " ".join(f"{'IoU ' + c:>14}" for c in CLASSES)
-          + " | " + " ".join(f"{'share ' + c[:4]:>10}" for c in CLASSES) + " | scans/s")
+    head = f"{'accumulate_ms':>13} {'range_hw_m':>10} {'az_hw_deg':>9} {'vote':>4} | "
+    head += " ".join(f"{'IoU ' + c:>14}" for c in CLASSES) + " | "
+    print(head + " ".join(f"{'share ' + c[:4]:>10}" for c in CLASSES) + " | scans/s")
     for acc_ms, hw, ah, vote in itertools.product(args.accumulate, rhw, ahw, votes):
         p = base.model_copy(deep=True)
         p.render_bev.accumulate_static_ms = acc_ms

@@ -19,7 +19,6 @@ def main(
     params_path: Annotated[Path, typer.Option("--params", help="params file")] = DEFAULT_PARAMS,
 ) -> None:
     """Project each sequence's refined LiDAR labels into every radar scan's polar grid."""
-    import numpy as np
     from tqdm import tqdm
 
     from pipeline.errors import DataFormatError

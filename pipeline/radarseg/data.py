@@ -9,7 +9,6 @@ Layout (one chunk per scan): ``t_us`` [S] int64, ``power`` [S, A, R'] uint8 (ran
 from __future__ import annotations
 
 import hashlib
-
 from dataclasses import dataclass
 from pathlib import Path
 
