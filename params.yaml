@@ -183,7 +183,7 @@ train:
   width: 8                   # channels of the first U-Net level, doubling per level
   depth: 3                   # U-Net levels (azimuths and windows must be multiples of 2**depth)
   epochs: 16                 # epochs (a checkpoint after each; a rerun resumes from the last)
-  steps_per_epoch: 100       # optimiser steps per epoch (12 x 100 steps: about 6 min on 2 cores)
+  steps_per_epoch: 100       # optimiser steps per epoch (16 x 100 steps: about 6 min on 2 cores)
   batch_size: 8              # range windows per step, summed over all processes
   window_bins: 64            # training window along range, in pooled bins, inside LiDAR range
   focal_alpha: 0.25          # focal loss weight of positives (negative disables)

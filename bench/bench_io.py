@@ -1,6 +1,11 @@
 """Dataset I/O speed on one core: Boreas radar PNGs (400 x 3360) and 128-beam lidar .bin scans.
 
 Targets (issue 2): radar >= 100 scans/s, lidar >= 200 scans/s. Run: python bench/bench_io.py
+
+Radar decode speed depends on the PNG row filters the writer chose: files with None/Sub/Up rows
+(Pillow at compress_level 1) take the libdeflate fast path; files with Paeth rows (Pillow at level 6,
+which the synthetic default world uses, and libpng/OpenCV writers in general) go through OpenCV.
+Both are printed, and the default world's own files when ``data/raw`` holds them.
 """
 
 from __future__ import annotations
@@ -39,14 +44,22 @@ def main(n_radar: int = 40, n_lidar: int = 40) -> None:
                              encoder=azimuth_to_encoder(np.arange(400) * 2 * np.pi / 400),
                              valid=np.ones(400, bool), power=realistic_power(rng), resolution_m=0.04381)
             write_radar_png(d / f"{t}.png", scan)
-        radar_files = sorted(d.glob("*.png"))
-        size_mb = sum(p.stat().st_size for p in radar_files) / len(radar_files) / 1e6
-        t0 = time.perf_counter()
-        for p in radar_files:
-            read_radar_png(p)
-        dt = time.perf_counter() - t0
-        print(f"radar PNG 400x3360 read: {n_radar / dt:.1f} scans/s ({1e3 * dt / n_radar:.2f} ms/scan, "
-              f"{size_mb:.2f} MB/file) [target >= 100]")
+            write_radar_png(d / f"paeth_{t}.png", scan, compress_level=6)
+        radar_sets = {"level 1 (None/Sub/Up rows)": sorted(d.glob("1*.png")),
+                      "level 6 (Paeth rows)": sorted(d.glob("paeth_*.png"))}
+        raw = Path(__file__).resolve().parents[1] / "data" / "raw"
+        world = sorted(raw.glob("*/radar/*.png"))[:n_radar] if raw.is_dir() else []
+        if world:
+            radar_sets["default world (data/raw)"] = world
+        for name, radar_files in radar_sets.items():
+            size_mb = sum(p.stat().st_size for p in radar_files) / len(radar_files) / 1e6
+            t0 = time.perf_counter()
+            for p in radar_files:
+                read_radar_png(p)
+            dt = time.perf_counter() - t0
+            n = len(radar_files)
+            print(f"radar PNG 400x3360 read, {name}: {n / dt:.1f} scans/s ({1e3 * dt / n:.2f} ms/scan, "
+                  f"{size_mb:.2f} MB/file) [target >= 100]")
 
         pts = rng.normal(size=(128 * 1800, 6)).astype(np.float32)
         for i in range(n_lidar):

@@ -94,6 +94,11 @@ def write_dense(group: zarr.Group, name: str, data: np.ndarray, *, level: int = 
 
 def create_dense(group: zarr.Group, name: str, shape: tuple[int, ...], dtype: str | np.dtype,
                  *, level: int = 3) -> zarr.Array:
-    """An empty [S, ...] array chunked one scan per chunk, for writing scan by scan."""
+    """An empty [S, ...] array chunked one scan per chunk, for writing scan by scan.
+
+    Every chunk is written even when it is all zeros: zarr's emptiness check costs about twice the
+    compression of a chunk (3.6 vs 1.2 ms per 1 MB label chunk), and an all-zero chunk compresses
+    to a few hundred bytes.
+    """
     return group.create_array(name, shape=shape, dtype=dtype, chunks=(1, *shape[1:]), compressors=zstd(level),
-                              fill_value=0)
+                              fill_value=0, config={"write_empty_chunks": True})

@@ -4,7 +4,14 @@ For one radar scan (rows = azimuths, columns = range bins) the kept LiDAR points
 nearest in time are motion-compensated into the radar frame *at the time of the azimuth that
 sees them*: ``p_radar(t_a) = T_enu_radar(t_a)^-1 T_enu_lidar(t_p) p_lidar``, both poses
 SE(3)-interpolated from the INS pose tables (``t_p`` the point's own time). Each azimuth takes
-its points from the one LiDAR scan whose time is nearest the azimuth's time. Each class
+its points from the one LiDAR scan whose time is nearest the azimuth's time; with
+``accumulate_us`` the static classes (vegetation, building) also come from every other LiDAR scan
+within that time of the azimuth. A 32-beam LiDAR puts only a handful of beams inside the radar's
+narrow vertical field of view, so one scan samples a canopy in a few dots; the scans around it,
+taken from other places along the drive, fill it in. Vehicles move, so they stay nearest-scan only.
+With ``vote`` the accumulated static points are voted per footprint-sized cell: the class with
+fewer points there is dropped (a segmenter's error in one scan, e.g. a building patch called
+vegetation, is outvoted by the scans that got it right; ties keep both). Each class
 (vehicle, vegetation, building) is projected along height separately, so channels may overlap.
 The supervision mask marks the bins the LiDAR could have seen: range in [min, max) and an
 azimuth with a LiDAR scan within ``max_gap_us``.

@@ -1,0 +1,67 @@
+"""Bench: the paper's Table 1 metric (radar IoU vs the rendered LiDAR labels inside the supervision mask) of
+one or more trained models, straight from the ``render_bev`` stores, without rerunning segment_radar and
+the odometry that depends on it. Compare training settings (``train --params other.yaml --out-dir M``)
+on the validation tail of the training sequences, and on the test sequences.
+
+It slides the model over each scan's pooled power exactly as ``segment_radar`` does (its window, overlap
+and threshold from params.yaml), so on the test sequences it reproduces ``evaluate_segmentation``'s
+``lidar_iou_*``.
+
+    python bench/eval_model.py data/models/unet /tmp/unet_lr1e-4
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from pipeline.radarseg import CLASSES  # noqa: E402
+from pipeline.radarseg.data import load_sets, open_bev  # noqa: E402
+from pipeline.radarseg.metrics import IoUAccumulator  # noqa: E402
+from pipeline.radarseg.sliding import predict_scan  # noqa: E402
+from pipeline.radarseg.train import load_model  # noqa: E402
+from pipeline.radarseg.unet import prepare_for_inference  # noqa: E402
+from stages.common import load_params  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("models", nargs="+", type=Path, help="model folders (with model.pt)")
+    ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
+    args = ap.parse_args()
+    import torch
+
+    params = load_params(args.params)
+    sr = params.segment_radar
+    torch.set_num_threads(sr.threads or 2)
+    _, val = load_sets([open_bev(params.data.store("bev", s)) for s in params.data.train], params.train.val_fraction)
+    sets = {"validation (train tails)": [(val.power[i], val.labels[i], val.mask[i]) for i in range(len(val))]}
+    for s in params.data.test:
+        bev = open_bev(params.data.store("bev", s))
+        sets[s] = [bev.read(i) for i in range(len(bev))]
+    print(f"{'model':<28} {'set':<26} " + " ".join(f"{c:>10}" for c in CLASSES) + "   scans/s")
+    for mdir in args.models:
+        model, payload = load_model(mdir / "model.pt")
+        model = prepare_for_inference(model)
+        for name, scans in sets.items():
+            acc = IoUAccumulator(len(CLASSES))
+            t0 = time.perf_counter()
+            for power, labels, mask in scans:
+                prob = predict_scan(model, power, window=sr.window_bins, overlap=sr.overlap, batch=sr.batch)
+                prob_u8 = np.round(prob * 255.0).astype(np.uint8)  # as segment_radar stores it
+                R = min(prob_u8.shape[-1], labels.shape[-1])
+                acc.add(prob_u8[..., :R] >= sr.threshold * 255.0, labels[..., :R].astype(bool), mask[..., :R])
+            rate = len(scans) / (time.perf_counter() - t0)
+            print(f"{str(mdir):<28} {name:<26} " + " ".join(f"{v:>10.3f}" for v in acc.iou()) + f"   {rate:7.1f}",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
