@@ -202,6 +202,9 @@ segment_radar:
   threads: 0                 # torch threads; 0 = all cores
   compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
+  mask_threshold: 0.9        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
+                             # data.train by bench/tune_mask_threshold.py: only_building_imu drift 0.162 % at 0.5,
+                             # 0.153 % at 0.7, 0.147 % at 0.9 (mean of the 3 training sequences)
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]
     vehicle_removed: [vegetation, building]

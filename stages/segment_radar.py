@@ -46,6 +46,7 @@ def main(
             overlap=cfg.overlap,
             batch=cfg.batch,
             threshold=cfg.threshold,
+            mask_threshold=cfg.mask_threshold,
             variants=cfg.variants,
         )
     except ValueError as exc:
@@ -70,6 +71,7 @@ def main(
                 "resolution_m": first.resolution_m,
                 "num_bins_raw": R,
                 "threshold": cfg.threshold,
+                "mask_threshold": seg.mask_threshold,
                 "variants": cfg.variants,
             }
         )

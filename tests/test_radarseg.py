@@ -288,3 +288,22 @@ def test_bad_inputs(project, tmp_path):
     empty = BevSet(np.zeros((0, 8, 16), np.uint8), np.zeros((0, 3, 8, 16), np.uint8), np.zeros((0, 8, 16), np.uint8))
     with pytest.raises(RadsegError, match="training set is empty"):
         train(UNetSpec(4, 2), TrainConfig(), empty, empty, tmp_path, fingerprint="x")
+
+
+def test_masked_images_use_the_mask_threshold():
+    from pipeline.radarseg.segment import RadarSegmenter
+    from pipeline.radarseg.unet import RadarUNet, UNetSpec
+
+    torch.manual_seed(0)
+    model = RadarUNet(UNetSpec(width=4, depth=2))
+    power = np.random.default_rng(0).integers(1, 255, size=(16, 64), dtype=np.uint8)
+    kw = dict(range_pool=2, window_bins=32, variants={"b": ["building"]})
+    loose = RadarSegmenter(model, threshold=0.5, **kw)
+    prob = loose.probabilities(power)[2]
+    thr = float(np.quantile(prob, 0.7))  # a threshold inside the untrained model's range of outputs
+    strict = RadarSegmenter(model, threshold=0.5, mask_threshold=thr, **kw)
+    p_u8, images = strict.segment(power)
+    keep = np.repeat(prob >= thr, 2, axis=1)
+    assert np.array_equal(images["b"], power * keep)
+    assert np.array_equal(p_u8, loose.segment(power)[0])  # probabilities do not depend on it
+    assert 0 < keep.sum() < keep.size

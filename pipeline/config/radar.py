@@ -90,6 +90,13 @@ class SegmentRadarParams(Section):
     overlap: float = Field(0.25, ge=0, lt=1, description="fraction of a window shared with the next")
     batch: int = Field(8, ge=1, description="windows per forward pass")
     threshold: float = Field(0.5, gt=0, lt=1, description="probability above which a bin has the class")
+    mask_threshold: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="probability above which a bin is kept in the masked radar images odometry reads "
+        "(null: threshold)",
+    )
     variants: dict[str, list[str]] = Field(
         default_factory=lambda: {
             "none_removed": ["vehicle", "vegetation", "building"],

@@ -24,6 +24,7 @@ class RadarSegmenter:
         overlap: float = 0.25,
         batch: int = 8,
         threshold: float = 0.5,
+        mask_threshold: float | None = None,
         variants: dict[str, list[str]] | None = None,
     ):
         from pipeline.radarseg.unet import prepare_for_inference
@@ -31,6 +32,7 @@ class RadarSegmenter:
         self.model = prepare_for_inference(model)
         self.range_pool, self.window, self.overlap = int(range_pool), window_bins, overlap
         self.batch, self.threshold = batch, threshold
+        self.mask_threshold = threshold if mask_threshold is None else mask_threshold
         classes = list(model.spec.classes)
         self.variants: dict[str, np.ndarray] = {}
         for name, keep in (variants or {}).items():
@@ -58,7 +60,7 @@ class RadarSegmenter:
         """(prob [C, A, R'] uint8 = round(p * 255), {variant: masked power [A, R] uint8})."""
         prob = self.probabilities(power)
         prob_u8 = np.round(prob * 255.0).astype(np.uint8)
-        hit = prob >= self.threshold  # [C, A, R'] on the pooled grid
+        hit = prob >= self.mask_threshold  # [C, A, R'] on the pooled grid
         images = {}
         for name, idx in self.variants.items():
             keep = unpool_range(hit[idx].any(axis=0), self.range_pool, power.shape[1])  # [A, R] bool
