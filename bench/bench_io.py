@@ -2,10 +2,10 @@
 
 Targets (issue 2): radar >= 100 scans/s, lidar >= 200 scans/s. Run: python bench/bench_io.py
 
-Radar decode speed depends on the PNG row filters the writer chose: files with None/Sub/Up rows
-(Pillow at compress_level 1) take the libdeflate fast path; files with Paeth rows (Pillow at level 6,
-which the synthetic default world uses, and libpng/OpenCV writers in general) go through OpenCV.
-Both are printed, and the default world's own files when ``data/raw`` holds them.
+Radar decode speed depends on the PNG row filters the writer chose for the content: rows filtered
+None/Sub/Up take the libdeflate fast path, Paeth rows go through OpenCV (libpng). Pillow picks Sub/Up
+for this bench's synthetic noise image but Paeth for most rows of the default world's scans, so the
+default world's own files are timed too when ``data/raw`` holds them (they are the honest figure).
 """
 
 from __future__ import annotations
@@ -44,13 +44,11 @@ def main(n_radar: int = 40, n_lidar: int = 40) -> None:
                              encoder=azimuth_to_encoder(np.arange(400) * 2 * np.pi / 400),
                              valid=np.ones(400, bool), power=realistic_power(rng), resolution_m=0.04381)
             write_radar_png(d / f"{t}.png", scan)
-            write_radar_png(d / f"paeth_{t}.png", scan, compress_level=6)
-        radar_sets = {"level 1 (None/Sub/Up rows)": sorted(d.glob("1*.png")),
-                      "level 6 (Paeth rows)": sorted(d.glob("paeth_*.png"))}
+        radar_sets = {"bench image (Sub/Up rows: fast path)": sorted(d.glob("*.png"))}
         raw = Path(__file__).resolve().parents[1] / "data" / "raw"
         world = sorted(raw.glob("*/radar/*.png"))[:n_radar] if raw.is_dir() else []
         if world:
-            radar_sets["default world (data/raw)"] = world
+            radar_sets["default world (mostly Paeth rows: OpenCV)"] = world
         for name, radar_files in radar_sets.items():
             size_mb = sum(p.stat().st_size for p in radar_files) / len(radar_files) / 1e6
             t0 = time.perf_counter()
