@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from pipeline.radarseg import CLASSES  # noqa: E402
 from pipeline.radarseg.data import load_sets, open_bev  # noqa: E402
-from pipeline.radarseg.metrics import IoUAccumulator  # noqa: E402
+from pipeline.radarseg.evaluate import SequenceEvaluation  # noqa: E402
 from pipeline.radarseg.sliding import predict_scan  # noqa: E402
 from pipeline.radarseg.train import load_model  # noqa: E402
 from pipeline.radarseg.unet import prepare_for_inference  # noqa: E402
@@ -41,26 +41,28 @@ def main() -> None:
     params = load_params(args.params)
     sr = params.segment_radar
     torch.set_num_threads(sr.threads or 2)
-    _, val = load_sets([open_bev(params.data.store("bev", s)) for s in params.data.train], params.train.val_fraction)
-    sets = {"validation (train tails)": [(val.power[i], val.labels[i], val.mask[i]) for i in range(len(val))]}
+    stores = [open_bev(params.data.store("bev", s)) for s in params.data.train]
+    _, val = load_sets(stores, params.train.val_fraction)
+    sets = {"validation (train tails)": (stores[0].grid, [(val.power[i], val.labels[i], val.mask[i])
+                                                         for i in range(len(val))])}
     for s in params.data.test:
         bev = open_bev(params.data.store("bev", s))
-        sets[s] = [bev.read(i) for i in range(len(bev))]
+        sets[s] = (bev.grid, [bev.read(i) for i in range(len(bev))])
     print(f"{'model':<28} {'set':<26} " + " ".join(f"{c:>10}" for c in CLASSES) + "   scans/s")
     for mdir in args.models:
         model, payload = load_model(mdir / "model.pt")
         model = prepare_for_inference(model)
-        for name, scans in sets.items():
-            acc = IoUAccumulator(len(CLASSES))
+        for name, (grid, scans) in sets.items():
+            ev = SequenceEvaluation()
             t0 = time.perf_counter()
             for power, labels, mask in scans:
                 prob = predict_scan(model, power, window=sr.window_bins, overlap=sr.overlap, batch=sr.batch)
                 prob_u8 = np.round(prob * 255.0).astype(np.uint8)  # as segment_radar stores it
-                R = min(prob_u8.shape[-1], labels.shape[-1])
-                acc.add(prob_u8[..., :R] >= sr.threshold * 255.0, labels[..., :R].astype(bool), mask[..., :R])
+                ev.add(prob_u8, labels, mask, grid, sr.threshold)
             rate = len(scans) / (time.perf_counter() - t0)
-            print(f"{str(mdir):<28} {name:<26} " + " ".join(f"{v:>10.3f}" for v in acc.iou()) + f"   {rate:7.1f}",
-                  flush=True)
+            iou = ev.metrics()
+            print(f"{str(mdir):<28} {name:<26} " + " ".join(f"{iou[f'lidar_iou_{c}']:>10.3f}" for c in CLASSES)
+                  + f"   {rate:7.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -27,12 +27,13 @@ from pipeline.io.sequence import open_sequence  # noqa: E402
 from pipeline.metrics.drift import planar_ground_truth, segment_errors, summarize  # noqa: E402
 
 
-def drift_pct(raw: Path, dataset: str, seq: str, odom: Path) -> float:
+def drift_pct(raw: Path, dataset: str, seq: str, odom: Path, step: int, planar: bool) -> float:
+    """KITTI translational drift (%) of one trajectory file, as evaluate_odometry computes it."""
     gt = open_sequence(raw / seq, dataset).radar_poses()
-    T_gt = planar_ground_truth(gt.rpy_rad, gt.xyz_enu_m)
+    T_gt = planar_ground_truth(gt.rpy_rad, gt.xyz_enu_m) if planar else gt.T_enu_sensor()
     t, T = read_boreas_odometry(odom)
     _, i_gt, i_pr = np.intersect1d(gt.t_us, t, return_indices=True)
-    return summarize(segment_errors(T_gt[i_gt], T[i_pr], step=4, planar_2d=True)).trans_pct
+    return summarize(segment_errors(T_gt[i_gt], T[i_pr], step=step, planar_2d=planar)).trans_pct
 
 
 def main() -> None:
@@ -59,7 +60,9 @@ def main() -> None:
                             ["stages.run_odometry", "--sequence", s, "--variant", args.variant]):
                     subprocess.run([sys.executable, "-m", *cmd, "--params", str(pfile)], cwd=ROOT, check=True,
                                    capture_output=True)
-                row.append(drift_pct(raw, p["data"]["dataset"], s, Path(f"{d}/odom{thr}/{args.variant}/{s}.txt")))
+                ev = p["evaluate_odometry"]
+                odom = Path(f"{d}/odom{thr}/{args.variant}/{s}.txt")
+                row.append(drift_pct(raw, p["data"]["dataset"], s, odom, ev["step"], ev["planar"]))
             print(f"{thr:>14.2f} " + " ".join(f"{v:>12.3f}" for v in row) + f" {np.mean(row):>8.3f}", flush=True)
 
 

@@ -26,7 +26,7 @@ sees of each object.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -71,6 +71,7 @@ class LabelledLidarScan:
     xyz: np.ndarray
     t_point_us: np.ndarray
     label: np.ndarray
+    _enu: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def from_raw(
@@ -89,11 +90,9 @@ class LabelledLidarScan:
     def world(self, lidar_track: PoseTrack) -> np.ndarray:
         """[N, 3] float64 points in the world (ENU) frame, each moved by the pose at its own time;
         computed once per scan (a LiDAR scan serves several radar scans)."""
-        enu = getattr(self, "_enu", None)
-        if enu is None:
-            enu = _transform(lidar_track.at(self.t_point_us), self.xyz) if len(self.xyz) else self.xyz
-            self._enu = enu
-        return enu
+        if self._enu is None:
+            self._enu = _transform(lidar_track.at(self.t_point_us), self.xyz) if len(self.xyz) else self.xyz
+        return self._enu
 
 
 class PoseTrack:
@@ -178,16 +177,15 @@ def static_vote(
     cls: np.ndarray,
     a: np.ndarray,
     b: np.ndarray,
-    ok: np.ndarray,
+    st: np.ndarray,
     num_bins: int,
     static_classes: tuple[int, ...],
     cell_rows: int,
     cell_bins: int,
 ) -> np.ndarray:
-    """[N] bool: False for the static points outvoted in their cell (``cell_rows`` x ``cell_bins`` bins)
-    by another static class; ties keep both. Non-static points are always True."""
+    """[N] bool: False for the voting points ``st`` (static, kept) outvoted in their cell (``cell_rows`` x
+    ``cell_bins`` bins) by another static class; ties keep both. Points outside ``st`` are always True."""
     out = np.ones(len(cls), dtype=bool)
-    st = ok & np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     if not st.any():
         return out
     key = (a[st] // cell_rows) * (num_bins // cell_bins + 1) + b[st] // cell_bins
@@ -259,12 +257,13 @@ def render_scan(
     r = np.hypot(p[:, 0], p[:, 1])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
     from_scan = src == nearest[a]
+    is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     if accumulate_us > 0:  # static classes also from every scan within accumulate_us of the azimuth
-        near = np.abs(cand_t[src] - az_t[a]) <= accumulate_us
-        from_scan |= near & np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
+        from_scan |= is_static & (np.abs(cand_t[src] - az_t[a]) <= accumulate_us)
     ok = from_scan & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
     if vote:
-        ok &= static_vote(cls, a, b, ok, Rp, static_classes, 2 * footprint_rows + 1, 2 * footprint_bins + 1)
+        cell = (2 * footprint_rows + 1, 2 * footprint_bins + 1)
+        ok &= static_vote(cls, a, b, ok & is_static, Rp, static_classes, *cell)
     paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, footprint_bins)
     labels &= mask[None]
     return labels, mask
