@@ -13,6 +13,21 @@ stages:
     outs:
       - ${data.raw_dir}
 
+  index_raw:
+    # content manifests of every raw sequence: the per-scan stages depend on these few small files, not on
+    # the thousands of scan files (so `dvc status` walks the raw data once, not once per stage)
+    cmd: python -m stages.index_raw
+    deps:
+      - stages/index_raw.py
+      - pipeline/manifest.py
+      - ${data.raw_dir}
+    params:
+      - data.raw_dir
+      - data.work_dir
+      - data.sequences
+    outs:
+      - ${data.work_dir}/manifest
+
   segment_ground:
     foreach: ${data.sequences}
     do:
@@ -21,7 +36,8 @@ stages:
         - stages/segment_ground.py
         - pipeline/lidar/ground.py
         - pipeline/lidar/fov.py
-        - ${data.raw_dir}/${item}/lidar
+        - pipeline/store.py
+        - ${data.work_dir}/manifest/${item}/lidar.json   # = the content of <raw_dir>/<seq>/lidar
         - ${data.raw_dir}/${item}/calib
       params:
         - data.raw_dir
@@ -41,7 +57,8 @@ stages:
         - pipeline/lidar/shape.py
         - pipeline/lidar/taxonomy.py
         - pipeline/io/semantickitti.py
-        - ${data.raw_dir}/${item}
+        - pipeline/store.py
+        - ${data.work_dir}/manifest/${item}.json   # = the content of <raw_dir>/<seq>
         - ${data.work_dir}/ground/${item}.zarr
       params:
         - data.raw_dir
@@ -58,7 +75,8 @@ stages:
       deps:
         - stages/refine_labels.py
         - pipeline/lidar/refine.py
-        - ${data.raw_dir}/${item}/lidar
+        - ${data.work_dir}/manifest/${item}/lidar.json
+        - pipeline/store.py
         - ${data.work_dir}/ground/${item}.zarr
         - ${data.work_dir}/labels_raw/${item}.zarr
       params:
@@ -77,7 +95,7 @@ stages:
       - pipeline/lidar/bev.py
       - pipeline/lidar/segmenters
       - pipeline/lidar/refine.py
-      - ${data.raw_dir}
+      - ${data.work_dir}/manifest   # = the content of every raw sequence (reads groundtruth/)
       - ${data.work_dir}/ground
       - ${data.work_dir}/labels_raw
       - ${data.work_dir}/labels
@@ -102,7 +120,8 @@ stages:
         - pipeline/radarseg/data.py
         - pipeline/radarseg/pipelining.py
         - pipeline/radarseg/render_sequence.py
-        - data/raw/${item}
+        - pipeline/store.py
+        - ${data.work_dir}/manifest/${item}.json
         - ${data.work_dir}/labels/${item}.zarr
       params:
         - data.raw_dir
@@ -151,7 +170,8 @@ stages:
         - pipeline/radarseg/segment.py
         - pipeline/radarseg/sliding.py
         - pipeline/radarseg/pipelining.py
-        - data/raw/${item}/radar
+        - pipeline/store.py
+        - ${data.work_dir}/manifest/${item}/radar.json
         - data/models/unet
       params:
         - segment_radar
@@ -165,7 +185,7 @@ stages:
       - pipeline/radarseg/metrics.py
       - ${data.work_dir}/bev
       - ${data.work_dir}/radar_seg
-      - ${data.raw_dir}
+      - ${data.work_dir}/manifest
     params:
       - data.test
       - segment_radar.threshold
@@ -187,7 +207,7 @@ stages:
         - stages/run_odometry.py
         - pipeline/odometry
         - pipeline/io
-        - ${data.raw_dir}/${item}/radar
+        - ${data.work_dir}/manifest/${item}/radar.json
         - ${data.raw_dir}/${item}/applanix/imu.csv
         - ${data.raw_dir}/${item}/calib
       params:
@@ -211,7 +231,7 @@ stages:
         - stages/run_odometry.py
         - pipeline/odometry
         - pipeline/io
-        - ${data.raw_dir}/${item}/radar
+        - ${data.work_dir}/manifest/${item}/radar.json
         - ${data.raw_dir}/${item}/applanix/imu.csv
         - ${data.raw_dir}/${item}/calib
         - ${data.work_dir}/radar_seg/${item}.zarr
@@ -241,7 +261,7 @@ stages:
       - pipeline/metrics
       - pipeline/io
       - ${odometry.out_dir}
-      - ${data.raw_dir}
+      - ${data.work_dir}/manifest
     params:
       - data.raw_dir
       - data.dataset
@@ -283,30 +303,42 @@ stages:
         - ${build_map.out_dir}/${item}
 
   localize_osm:
-    # radar vs the OSM wall map: one stage per test sequence x localization variant (Table 5 rows)
-    matrix:
-      seq: ${data.test}
-      variant: ${localization.variants}
-    cmd: python -m stages.localize_osm --sequence ${item.seq} --variant ${item.variant}
-    deps:
-      - stages/localize_osm.py
-      - pipeline/localization
-      - pipeline/io
-      - ${build_map.out_dir}/${item.seq}.npz
-      - ${localization.odometry_dir}   # the variant's odometry <variant>/<seq>.txt (which one is a param)
-      - ${data.raw_dir}/${item.seq}/radar
-      - ${data.raw_dir}/${item.seq}/applanix/radar_poses.csv   # its first row only: the initial pose
-      - ${data.work_dir}/radar_seg/${item.seq}.zarr
-    params:
-      - data.raw_dir
-      - data.work_dir
-      - data.dataset
-      - build_map.out_dir
-      - localization
-    outs:
-      - ${localization.out_dir}/${item.variant}/${item.seq}.txt
-      - ${localization.out_dir}/${item.variant}/${item.seq}.tum
-      - ${localization.out_dir}/${item.variant}/${item.seq}
+    # radar vs the OSM wall map: one stage per test sequence computing every localization.variants (Table 5
+    # rows) in one process; the outs list those variants (a test checks)
+    foreach: ${data.test}
+    do:
+      cmd: python -m stages.localize_osm --sequence ${item}
+      deps:
+        - stages/localize_osm.py
+        - pipeline/localization
+        - pipeline/io
+        - ${build_map.out_dir}/${item}.npz
+        - ${localization.odometry_dir}   # each variant's odometry <variant>/<seq>.txt (which one is a param)
+        - ${data.work_dir}/manifest/${item}/radar.json
+        - ${data.raw_dir}/${item}/applanix/radar_poses.csv   # its first row only: the initial pose
+        - ${data.work_dir}/radar_seg/${item}.zarr
+      params:
+        - data.raw_dir
+        - data.work_dir
+        - data.dataset
+        - build_map.out_dir
+        - localization
+      outs:
+        - ${localization.out_dir}/odometry_only/${item}.txt
+        - ${localization.out_dir}/odometry_only/${item}.tum
+        - ${localization.out_dir}/odometry_only/${item}
+        - ${localization.out_dir}/hong/${item}.txt
+        - ${localization.out_dir}/hong/${item}.tum
+        - ${localization.out_dir}/hong/${item}
+        - ${localization.out_dir}/hong_continuity/${item}.txt
+        - ${localization.out_dir}/hong_continuity/${item}.tum
+        - ${localization.out_dir}/hong_continuity/${item}
+        - ${localization.out_dir}/semantic_data/${item}.txt
+        - ${localization.out_dir}/semantic_data/${item}.tum
+        - ${localization.out_dir}/semantic_data/${item}
+        - ${localization.out_dir}/semantic_odometry/${item}.txt
+        - ${localization.out_dir}/semantic_odometry/${item}.tum
+        - ${localization.out_dir}/semantic_odometry/${item}
 
   evaluate_localization:
     cmd: python -m stages.evaluate_localization
@@ -316,7 +348,7 @@ stages:
       - pipeline/io
       - ${localization.out_dir}
       - ${build_map.out_dir}
-      - ${data.raw_dir}
+      - ${data.work_dir}/manifest
     params:
       - data.raw_dir
       - data.dataset

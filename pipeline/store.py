@@ -2,8 +2,11 @@
 
 Layout of a ragged array ``name`` inside a group: ``name/values`` holds every scan's rows
 concatenated along axis 0, ``name/offsets`` ([S + 1] int64) where scan i is
-``values[offsets[i]:offsets[i + 1]]``. Dense per-scan arrays are chunked one scan per chunk.
-Everything is zstd-compressed (Blosc, byte shuffle).
+``values[offsets[i]:offsets[i + 1]]``. Per-scan arrays are chunked one scan per chunk (so a reader
+decodes only the scan it asks for), and the chunks are grouped into **shards**, one file per
+``SCANS_PER_SHARD`` scans, with flat chunk keys (``3.0.0``, no folder per chunk index). A default
+world's stores hold about 70 000 files one chunk per file, and DVC walks every one of them on each
+``dvc status``; sharded they hold about 2 000. Everything is zstd-compressed (Blosc, byte shuffle).
 """
 
 from __future__ import annotations
@@ -18,6 +21,11 @@ from zarr.codecs import BloscCodec
 
 from pipeline.atomic import atomic_path
 from pipeline.errors import DataFormatError
+
+SCANS_PER_SHARD = 16        # dense [S, ...] arrays written scan by scan (BatchWriter writes whole shards)
+RAGGED_SCANS_PER_SHARD = 64  # ragged values, written in one go
+SMALL_CHUNK_BYTES = 4 << 20  # arrays of small rows (t_us) are chunked this many bytes at a time
+FLAT_KEYS = {"name": "v2", "separator": "."}
 
 
 def zstd(level: int = 3) -> BloscCodec:
@@ -55,8 +63,11 @@ def write_ragged(group: zarr.Group, name: str, scans: Sequence[np.ndarray], *, l
     values = np.concatenate([np.asarray(a) for a in scans], axis=0)
     chunk0 = int(max(1, lengths.max()))
     sub = group.require_group(name)
-    sub.create_array("values", data=values, chunks=(chunk0, *values.shape[1:]), compressors=zstd(level))
-    sub.create_array("offsets", data=offsets, chunks=(len(offsets),), compressors=zstd(level))
+    sub.create_array("values", data=values, chunks=(chunk0, *values.shape[1:]),
+                     shards=(chunk0 * RAGGED_SCANS_PER_SHARD, *values.shape[1:]), compressors=zstd(level),
+                     chunk_key_encoding=FLAT_KEYS)
+    sub.create_array("offsets", data=offsets, chunks=(len(offsets),), compressors=zstd(level),
+                     chunk_key_encoding=FLAT_KEYS)
 
 
 class Ragged:
@@ -87,18 +98,27 @@ class Ragged:
 
 
 def write_dense(group: zarr.Group, name: str, data: np.ndarray, *, level: int = 3) -> zarr.Array:
-    """Store a [S, ...] array chunked one scan per chunk."""
+    """Store a [S, ...] array: one scan per chunk, sharded; small rows (e.g. ``t_us``) in few chunks."""
     data = np.asarray(data)
-    return group.create_array(name, data=data, chunks=(1, *data.shape[1:]), compressors=zstd(level))
+    row_bytes = max(1, data.dtype.itemsize * int(np.prod(data.shape[1:], dtype=np.int64)))
+    trailing = data.shape[1:]
+    if row_bytes * SCANS_PER_SHARD <= SMALL_CHUNK_BYTES:
+        rows = int(max(1, min(len(data), SMALL_CHUNK_BYTES // row_bytes)))
+        return group.create_array(name, data=data, chunks=(rows, *trailing), compressors=zstd(level),
+                                  chunk_key_encoding=FLAT_KEYS)
+    return group.create_array(name, data=data, chunks=(1, *trailing), shards=(SCANS_PER_SHARD, *trailing),
+                              compressors=zstd(level), chunk_key_encoding=FLAT_KEYS)
 
 
 def create_dense(group: zarr.Group, name: str, shape: tuple[int, ...], dtype: str | np.dtype,
                  *, level: int = 3) -> zarr.Array:
-    """An empty [S, ...] array chunked one scan per chunk, for writing scan by scan.
+    """An empty [S, ...] array chunked one scan per chunk, ``SCANS_PER_SHARD`` scans per shard file.
 
-    Every chunk is written even when it is all zeros: zarr's emptiness check costs about twice the
-    compression of a chunk (3.6 vs 1.2 ms per 1 MB label chunk), and an all-zero chunk compresses
-    to a few hundred bytes.
+    Write it a whole shard at a time (``pipeline.radarseg.pipelining.BatchWriter`` does): a write of
+    part of a shard reads and rewrites the shard. Every chunk is written even when it is all zeros:
+    zarr's emptiness check costs about twice the compression of a chunk (3.6 vs 1.2 ms per 1 MB label
+    chunk), and an all-zero chunk compresses to a few hundred bytes.
     """
-    return group.create_array(name, shape=shape, dtype=dtype, chunks=(1, *shape[1:]), compressors=zstd(level),
-                              fill_value=0, config={"write_empty_chunks": True})
+    return group.create_array(name, shape=shape, dtype=dtype, chunks=(1, *shape[1:]),
+                              shards=(SCANS_PER_SHARD, *shape[1:]), compressors=zstd(level),
+                              chunk_key_encoding=FLAT_KEYS, fill_value=0, config={"write_empty_chunks": True})

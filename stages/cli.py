@@ -25,6 +25,7 @@ def _root() -> None:
 STAGES: list[tuple[str, str]] = [
     ("inspect", "inspect_sequence"),
     ("simulate", "simulate"),
+    ("index_raw", "index_raw"),
     ("preview", "preview"),
     ("segment_ground", "segment_ground"),
     ("label_lidar", "label_lidar"),

@@ -1,4 +1,7 @@
-"""radseg localize_osm: localization of one test sequence against the OSM wall map, for one variant.
+"""radseg localize_osm: localization of one test sequence against the OSM wall map, for its variants.
+
+One DVC stage per test sequence runs every ``localization.variants`` in one process (``--variant``
+picks some, for a quick look); each variant's outputs are its own files.
 
 Reads the wall map ``<build_map.out_dir>/<seq>.npz`` (``build_map``), the odometry
 ``<localization.odometry_dir>/<odometry variant>/<seq>.txt``, the radar scans (peak features) or
@@ -46,28 +49,39 @@ def feature_source(seq, variant, cfg, work_dir: Path, sequence: str):
 @cli_errors
 def main(
     sequence: SequenceOpt,
-    variant: Annotated[str, typer.Option(help="a name in localization.variants")],
+    variant: Annotated[list[str] | None, typer.Option(
+        help="a name in localization.definitions (repeat for several); default: every localization.variants")] = None,
     params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
-    """Localize one sequence against its OSM wall map and write the trajectory and the per-scan log."""
-    import time
-
-    import numpy as np
-
-    from pipeline.atomic import write_text_atomic
+    """Localize one sequence against its OSM wall map with each variant; write trajectories and per-scan logs."""
     from pipeline.errors import ConfigError
-    from pipeline.io.odometry_format import write_boreas_odometry, write_tum
-    from pipeline.io.sequence import open_sequence
-    from pipeline.localization.inputs import check_coverage, load_odometry, read_first_pose
-    from pipeline.localization.localizer import localize, log_rows, odometry_planar, planar_from_radar
-    from pipeline.localization.walls import WallMap
-    from pipeline.odometry import se2
 
     setup_logging()
     cfg = load_params(params)
     p = cfg.localization
-    if variant not in p.definitions:
-        raise ConfigError(f"{params}: localization variant {variant!r} is not defined (known: {sorted(p.definitions)})")
+    names = [variant] if isinstance(variant, str) else list(variant or p.variants)
+    unknown = [v for v in names if v not in p.definitions]
+    if unknown:
+        raise ConfigError(f"{params}: localization variant(s) {unknown} not defined (known: {sorted(p.definitions)})")
+    if not names:
+        raise ConfigError(f"{params}: localization.variants is empty: nothing to localize")
+    for name in names:  # every input is checked before the first variant writes
+        _inputs(cfg, sequence, name)
+    for name in names:
+        _localize_one(cfg, sequence, name)
+
+
+def _inputs(cfg, sequence: str, variant: str):
+    """Open and check one variant's inputs (map, odometry, first pose, coverage)."""
+    import numpy as np
+
+    from pipeline.io.sequence import open_sequence
+    from pipeline.localization.inputs import check_coverage, load_odometry, read_first_pose
+    from pipeline.localization.localizer import odometry_planar, planar_from_radar
+    from pipeline.localization.walls import WallMap
+    from pipeline.odometry import se2
+
+    p = cfg.localization
     var = p.definitions[variant]
     seq = open_sequence(cfg.data.sequence_dir(sequence), cfg.data.dataset)
     times = np.asarray(seq.radar_times_us, np.int64)
@@ -81,6 +95,19 @@ def main(
     odo = odometry_planar(T_odom, flip)
     dead = np.array([se2.compose(x0, se2.between(odo[0], o)) for o in odo])
     check_coverage(walls, dead[:, :2], p.map_margin_m, map_path)
+    return seq, times, walls, T_odom, T0
+
+
+def _localize_one(cfg, sequence: str, variant: str) -> None:
+    import time
+
+    from pipeline.atomic import write_text_atomic
+    from pipeline.io.odometry_format import write_boreas_odometry, write_tum
+    from pipeline.localization.localizer import localize, log_rows
+
+    p = cfg.localization
+    var = p.definitions[variant]
+    seq, times, walls, T_odom, T0 = _inputs(cfg, sequence, variant)
     feats = feature_source(seq, var, p, Path(cfg.data.work_dir), sequence) if var.features != "none" else None
 
     t0 = time.perf_counter()

@@ -37,11 +37,15 @@ class BatchWriter:
     """Collects per-scan arrays and writes them ``batch`` scans at a time to [S, ...] zarr arrays.
 
     Writing runs in one background thread; ``close()`` (or leaving the ``with`` block) flushes
-    and re-raises the first error a write hit.
+    and re-raises the first error a write hit. ``batch`` is rounded up to a multiple of the arrays'
+    shard length along scans, so that every write fills whole shards (a partial-shard write would
+    read the shard back and rewrite it).
     """
 
     def __init__(self, arrays: dict, batch: int = 16):
-        self.arrays, self.batch = arrays, max(1, int(batch))
+        shard = max((int(getattr(a, "shards", None)[0]) for a in arrays.values()
+                     if getattr(a, "shards", None)), default=1)
+        self.arrays, self.batch = arrays, -(-max(1, int(batch)) // shard) * shard
         self._buf: dict[str, list[np.ndarray]] = {k: [] for k in arrays}
         self._start = 0
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="writer")

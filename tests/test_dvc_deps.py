@@ -1,0 +1,42 @@
+"""dvc.yaml's dependency layout: the raw scans are walked by one stage; localization outs are its variants."""
+
+from __future__ import annotations
+
+import yaml
+
+from pipeline.config import Params
+
+
+def _stages():
+    return yaml.safe_load(open("dvc.yaml"))["stages"]
+
+
+def _deps(stage: dict) -> list[str]:
+    return list(stage.get("do", stage).get("deps", []))
+
+
+def test_only_index_raw_walks_the_raw_folders():
+    """No per-scan or evaluation stage depends on a raw folder of scans: they depend on its manifest.
+
+    A folder dependency is walked file by file on every `dvc status`, once per stage that lists it;
+    the scan folders hold thousands of files (the reason a no-op `dvc repro` took 37 s)."""
+    for name, stage in _stages().items():
+        if name in ("simulate", "index_raw"):
+            continue
+        for d in _deps(stage):
+            if d.startswith("${data.raw_dir}"):
+                last = d.removeprefix("${data.raw_dir}").strip("/").split("/")[-1]
+                small = last == "calib" or "." in last   # one file, or the 4-file calib folder
+                assert small, f"{name}: depends on raw folder {d}; depend on ${{data.work_dir}}/manifest/... instead"
+            assert not d.startswith("data/raw"), f"{name}: {d} hard-codes the raw folder"
+    assert _deps(_stages()["index_raw"])[-1] == "${data.raw_dir}"
+
+
+def test_localization_stage_outs_are_the_variants():
+    stage = _stages()["localize_osm"]
+    assert stage["foreach"] == "${data.test}"
+    do = stage["do"]
+    assert do["cmd"] == "python -m stages.localize_osm --sequence ${item}"   # every localization.variants
+    want = [f"${{localization.out_dir}}/{v}/${{item}}{ext}" for v in Params().localization.variants
+            for ext in (".txt", ".tum", "")]
+    assert sorted(do["outs"]) == sorted(want)
