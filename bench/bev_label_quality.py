@@ -4,9 +4,10 @@
 Needs a finished ``refine_labels`` (``data/work/labels``) and the synthetic world's radar ground truth. It scores
 what ``evaluate_segmentation`` calls ``labels_vs_gt``: IoU of the label channels vs ``groundtruth/radar`` inside the
 supervision mask, at raw range resolution. It also prints the labelled share of the mask (label density) and the
-render speed. Ground truth is used here to *choose* the defaults (on the training sequences), never by a stage.
+render speed. Ground truth is used here to *choose* the defaults, on the validation split (``data.val``, the
+default of ``--sequence``), never by a stage.
 
-    python bench/bev_label_quality.py --sequence boreas-2024-06-03-10-15 --accumulate 0 250 500 --every 4
+    python bench/bev_label_quality.py --accumulate 0 250 500 --every 4
 """
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, float,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sequence", nargs="+", required=True, help="sequences of data/raw with groundtruth/radar")
+    ap.add_argument("--sequence", nargs="+", default=None,
+                    help="sequences of data/raw with groundtruth/radar (default: data.val)")
     ap.add_argument("--accumulate", nargs="+", type=float, default=[0.0, 250.0, 500.0, 1000.0],
                     help="render_bev.accumulate_static_ms values")
     ap.add_argument("--range-halfwidth", nargs="+", type=float, default=None,
@@ -72,6 +74,10 @@ def main() -> None:
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     args = ap.parse_args()
     base = load_params(args.params)
+    args.sequence = args.sequence or base.data.val
+    if not args.sequence:
+        raise SystemExit(f"{args.params}: data.val is empty; name the sequences with --sequence")
+    print(f"scored on {', '.join(args.sequence)} (every {args.every}th radar scan)")
     rhw = args.range_halfwidth or [base.render_bev.label_range_halfwidth_m]
     ahw = args.azimuth_halfwidth or [base.render_bev.label_azimuth_halfwidth_deg]
     votes = args.vote if args.vote is not None else [int(base.render_bev.static_vote)]
