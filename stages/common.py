@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import json
 import logging
+import resource
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -77,10 +80,25 @@ def cli_errors(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
-            return fn(*args, **kwargs)
+            out = fn(*args, **kwargs)
         except RadsegError as exc:
             err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
             sys.exit(2)
+        log_resources(Path(inspect.getfile(fn)).stem, time.perf_counter() - t0, time.process_time() - c0)
+        return out
 
     return wrapper  # type: ignore[return-value]
+
+
+def log_resources(name: str, wall_s: float, cpu_s: float) -> None:
+    """One stderr line per finished stage: wall and CPU seconds, peak memory (this process, and its workers).
+
+    ``bench/timed_repro.py`` collects these lines from a ``dvc repro`` into the time-per-stage table.
+    """
+    self_ = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = cpu_s + kids.ru_utime + kids.ru_stime
+    print(f"radseg-resources {name}: wall {wall_s:.1f} s, cpu {cpu:.1f} s, peak_rss {self_.ru_maxrss / 1024:.0f} MB,"
+          f" workers_peak_rss {kids.ru_maxrss / 1024:.0f} MB", file=sys.stderr, flush=True)

@@ -78,9 +78,14 @@ def aabb_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: Ref
     return out
 
 
-def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats,
-                   tree=None) -> np.ndarray:
-    """Step 2 on [N, 3] points and [N] uint8 labels; returns new labels."""
+def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats) -> np.ndarray:
+    """Step 2 on [N, 3] points and [N] uint8 labels; returns new labels.
+
+    The neighbourhood means and second moments of every vegetation point come from one sparse
+    product A [V, N] @ moments [N, 9]; the rows that are tested and the points they relabel are
+    picked by masks over A's column array, never by sparse row indexing (which copied A twice and
+    took a third of the step on 124k-point scans).
+    """
     from scipy.sparse import csr_matrix
     from scipy.spatial import cKDTree
 
@@ -88,21 +93,22 @@ def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats
     veg = np.flatnonzero(labels == VEGETATION)
     if veg.size == 0:
         return out
-    tree = tree if tree is not None else cKDTree(xyz)
     # A [V, N]: A[q, j] = 1 where point j lies within r of vegetation point q (q itself included)
-    nbrs = tree.query_ball_point(xyz[veg], cfg.radius_m, return_sorted=False)  # grouped by query: CSR order
+    nbrs = cKDTree(xyz).query_ball_point(xyz[veg], cfg.radius_m, return_sorted=False)  # grouped by query: CSR order
     count = np.fromiter(map(len, nbrs), dtype=np.int64, count=veg.size)
-    cols = np.fromiter(chain.from_iterable(nbrs), dtype=np.int64, count=int(count.sum()))
-    A = csr_matrix((np.ones(cols.size), cols, np.concatenate([[0], np.cumsum(count)])), shape=(veg.size, len(xyz)))
+    idx = np.int32 if max(len(xyz), int(count.sum())) < 2**31 else np.int64  # scipy's index dtype: no copy
+    cols = np.fromiter(chain.from_iterable(nbrs), dtype=idx, count=int(count.sum()))
+    del nbrs
     tested = count > cfg.min_neighbours
     stats.tested += int(tested.sum())
-    sel = np.flatnonzero(tested)
-    if sel.size == 0:
+    if not tested.any():
         return out
-    A = A[sel]
+    indptr = np.concatenate([[0], np.cumsum(count)]).astype(idx)
+    A = csr_matrix((np.ones(cols.size), cols, indptr), shape=(veg.size, len(xyz)))
     c = xyz - xyz.mean(0)  # centred for precision
     moments = np.column_stack([c, c[:, [0, 0, 0, 1, 1, 2]] * c[:, [0, 1, 2, 1, 2, 2]]])  # [N, 9]
-    sums = np.asarray(A @ moments) / count[sel, None]  # per-neighbourhood means of x, y, z, xx, xy, ...
+    sel = np.flatnonzero(tested)
+    sums = np.asarray(A @ moments)[sel] / count[sel, None]  # per-neighbourhood means of x, y, z, xx, xy, ...
     mean = sums[:, :3]
     second = sums[:, [3, 4, 5, 4, 6, 7, 5, 7, 8]].reshape(-1, 3, 3)
     cov = second - mean[:, :, None] * mean[:, None, :]
@@ -111,9 +117,10 @@ def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats
     with np.errstate(divide="ignore", invalid="ignore"):
         linear = s2 < cfg.linear_ratio * s1
         planar = s3 < cfg.planar_ratio * s2
-    structured = (linear | planar) & (s1 > 0)
+    structured = np.zeros(veg.size, dtype=bool)
+    structured[sel] = (linear | planar) & (s1 > 0)
     stats.structured += int(structured.sum())
-    hit = np.unique(A[np.flatnonzero(structured)].indices)
+    hit = np.unique(cols[np.repeat(structured, count)])
     hit = hit[labels[hit] == VEGETATION]
     out[hit] = BUILDING
     stats.to_building += int(hit.size)
