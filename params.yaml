@@ -16,6 +16,10 @@ data:
   val: [boreas-2024-06-08-15-30]   # validation split: neither trained on nor reported (thresholds are chosen here)
   test: [boreas-2024-06-06-16-45, boreas-2024-06-07-11-20]    # test split (the last one in rain)
 
+compute:                     # not a DVC param of any stage: results are identical for any value (a test checks)
+  workers: 0                 # processes for the per-scan loops of segment_ground, label_lidar, refine_labels,
+                             # evaluate_labels and localize_osm (0: every core)
+
 simulate:
   world_seed: 7              # seed of the city (streets, buildings, trees, furniture); one city for all drives
   world_size_m: 600.0        # side of the square city (m)

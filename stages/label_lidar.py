@@ -31,6 +31,41 @@ def open_ground(path: Path, lidar_times_us):
     return t_us, Ragged(g, "finite"), Ragged(g, "ground"), Ragged(g, "in_radar_fov")
 
 
+_W: dict = {}  # one worker's inputs (pipeline.parallel.map_scans)
+
+
+def _init(params_path: str, sequence: str) -> None:
+    from pipeline.io.sequence import open_sequence
+    from pipeline.lidar.segmenters import get_segmenter
+    from pipeline.lidar.taxonomy import class_lut
+
+    p = load_params(params_path)
+    cfg = p.label_lidar
+    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
+    t_us, finite, ground, _ = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
+    seg = get_segmenter(cfg.segmenter, getattr(cfg, cfg.segmenter, None))
+    _W.update(seq=seq, t_us=t_us, finite=finite, ground=ground, seg=seg,
+              lut=class_lut(seg.taxonomy, getattr(cfg.class_map, seg.taxonomy)))
+
+
+def _one(i: int):
+    """(source-taxonomy ids int32, 4-class labels uint8) of scan i."""
+    import numpy as np
+
+    from pipeline.lidar.segmenters import ScanInput
+    from pipeline.lidar.taxonomy import to_classes
+
+    w = _W
+    fin = w["finite"][i]
+    scan = ScanInput(points=w["seq"].lidar(i), finite=fin, ground=w["ground"][i], t_us=int(w["t_us"][i]),
+                     sequence_root=w["seq"].root)
+    ids = np.asarray(w["seg"](scan), dtype=np.int32)
+    ids[~fin] = 0
+    lab = to_classes(ids, w["lut"])
+    lab[~fin] = 0
+    return ids, lab.astype(np.uint8)
+
+
 @cli_errors
 def main(
     sequence: SequenceOpt,
@@ -38,30 +73,20 @@ def main(
 ) -> None:
     """Label every lidar point with the segmenter named in label_lidar.segmenter."""
     import numpy as np
-    from tqdm import tqdm
 
-    from pipeline.io.sequence import open_sequence
-    from pipeline.lidar.segmenters import ScanInput, get_segmenter
-    from pipeline.lidar.taxonomy import class_lut, to_classes
+    from pipeline.parallel import map_scans
     from pipeline.store import atomic_store, write_dense, write_ragged
 
     setup_logging()
     p = load_params(params)
     cfg = p.label_lidar
-    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
-    t_us, finite, ground, _ = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
-    seg = get_segmenter(cfg.segmenter, getattr(cfg, cfg.segmenter, None))
-    lut = class_lut(seg.taxonomy, getattr(cfg.class_map, seg.taxonomy))
-    source, labels = [], []
-    for i in tqdm(range(len(t_us)), desc=f"label_lidar {sequence} ({cfg.segmenter})", unit="scan"):
-        fin = finite[i]
-        scan = ScanInput(points=seq.lidar(i), finite=fin, ground=ground[i], t_us=int(t_us[i]), sequence_root=seq.root)
-        ids = np.asarray(seg(scan), dtype=np.int32)
-        ids[~fin] = 0
-        lab = to_classes(ids, lut)
-        lab[~fin] = 0
-        source.append(ids)
-        labels.append(lab.astype(np.uint8))
+    _init(str(params), sequence)  # checks the inputs here, before any worker starts
+    t_us, seg = _W["t_us"], _W["seg"]
+    # a torchscript network uses every core itself: one process
+    workers = 1 if cfg.segmenter == "torchscript" else p.compute.resolved()
+    results = map_scans(_init, (str(params), sequence), _one, len(t_us), workers,
+                        f"label_lidar {sequence} ({cfg.segmenter})")
+    source, labels = [r[0] for r in results], [r[1] for r in results]
     counts = np.bincount(np.concatenate(labels), minlength=4) if labels else np.zeros(4, int)
     log.info("%s: %d scans labelled by %s; class counts noise/vehicle/vegetation/building = %s",
              sequence, len(labels), cfg.segmenter, counts.tolist())

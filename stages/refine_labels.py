@@ -25,46 +25,68 @@ def refine_config(cfg):
     return RefineConfig(**d)
 
 
-@cli_errors
-def main(
-    sequence: SequenceOpt,
-    params: ParamsOpt = DEFAULT_PARAMS,
-) -> None:
-    """Repair vegetation/building confusions (AABB of vegetation clusters, then the SVD line/plane test)."""
+_W: dict = {}  # one worker's inputs (pipeline.parallel.map_scans)
+
+
+def _init(params_path: str, sequence: str) -> None:
     import numpy as np
-    from tqdm import tqdm
 
     from pipeline.errors import DataFormatError
     from pipeline.io.sequence import open_sequence
-    from pipeline.lidar.refine import RefineStats, refine
-    from pipeline.store import Ragged, atomic_store, open_store, write_dense, write_ragged
+    from pipeline.store import Ragged, open_store
     from stages.label_lidar import open_ground
 
-    setup_logging()
-    p = load_params(params)
-    cfg = p.refine_labels
-    rcfg = refine_config(cfg)
+    p = load_params(params_path)
     seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
     t_us, finite, ground, fov = open_ground(p.data.store("ground", sequence), seq.lidar_times_us)
     raw_path = p.data.store("labels_raw", sequence)
     raw_store = open_store(raw_path)
     if not np.array_equal(np.asarray(raw_store["t_us"][:]), t_us):
         raise DataFormatError(raw_path, "scan times differ from ground.zarr; rerun label_lidar")
-    raw = Ragged(raw_store, "label")
-    labels, keeps = [], []
+    _W.update(cfg=p.refine_labels, rcfg=refine_config(p.refine_labels), seq=seq, t_us=t_us, finite=finite,
+              ground=ground, fov=fov, raw=Ragged(raw_store, "label"))
+
+
+def _one(i: int):
+    """(refined labels, keep mask, RefineStats) of scan i."""
+    import numpy as np
+
+    from pipeline.lidar.refine import RefineStats, refine
+
+    w = _W
+    pts = w["seq"].lidar(i)
+    keep = w["finite"][i] & ~w["ground"][i] & w["fov"][i]
+    scope = keep if w["cfg"].scope == "fov" else w["finite"][i] & ~w["ground"][i]
+    if w["cfg"].enabled:
+        lab, st = refine(pts[:, :3], w["raw"][i], w["rcfg"], mask=scope)
+    else:  # ablation: no refinement
+        lab, st = np.asarray(w["raw"][i]).copy(), RefineStats()
+    return lab, keep, st
+
+
+@cli_errors
+def main(
+    sequence: SequenceOpt,
+    params: ParamsOpt = DEFAULT_PARAMS,
+) -> None:
+    """Repair vegetation/building confusions (AABB of vegetation clusters, then the SVD line/plane test)."""
+    from pipeline.lidar.refine import RefineStats
+    from pipeline.parallel import map_scans
+    from pipeline.store import atomic_store, write_dense, write_ragged
+
+    setup_logging()
+    p = load_params(params)
+    cfg = p.refine_labels
+    _init(str(params), sequence)  # checks the inputs here, before any worker starts
+    t_us = _W["t_us"]
+    results = map_scans(_init, (str(params), sequence), _one, len(t_us), p.compute.resolved(),
+                        f"refine_labels {sequence}")
+    labels = [r[0] for r in results]
+    keeps = [r[1] for r in results]
     total = RefineStats()
-    for i in tqdm(range(len(t_us)), desc=f"refine_labels {sequence}", unit="scan"):
-        pts = seq.lidar(i)
-        keep = finite[i] & ~ground[i] & fov[i]
-        scope = keep if cfg.scope == "fov" else finite[i] & ~ground[i]
-        if cfg.enabled:
-            lab, st = refine(pts[:, :3], raw[i], rcfg, mask=scope)
-        else:  # ablation: no refinement
-            lab, st = np.asarray(raw[i]).copy(), RefineStats()
+    for _, _, st in results:
         for k in vars(total):
             setattr(total, k, getattr(total, k) + getattr(st, k))
-        labels.append(lab)
-        keeps.append(keep)
     log.info("%s: %d scans; %d boxes turned %d points into vegetation; %d of %d tested vegetation "
              "neighbourhoods were lines/planes, %d points turned building", sequence, len(labels), total.boxes,
              total.to_vegetation, total.structured, total.tested, total.to_building)

@@ -15,6 +15,39 @@ from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, lo
 log = logging.getLogger("radseg.segment_ground")
 
 
+_W: dict = {}  # one worker's inputs (pipeline.parallel.map_scans)
+
+
+def _init(params_path: str, sequence: str) -> None:
+    from pipeline.errors import DataFormatError
+    from pipeline.io.sequence import open_sequence
+    from pipeline.lidar.ground import GroundConfig, GroundSegmenter
+
+    p = load_params(params_path)
+    cfg = p.segment_ground
+    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
+    if len(seq.lidar_times_us) == 0:
+        raise DataFormatError(seq.root, "sequence has no lidar scans to segment")
+    max_range_m = cfg.fov.max_range_m
+    if max_range_m is None:
+        radar = seq.radar(0)
+        max_range_m = radar.num_bins * radar.resolution_m
+    _W.update(cfg=cfg, seq=seq, T_radar_lidar=seq.T_radar_lidar(), max_range_m=max_range_m,
+              ground_seg=GroundSegmenter(GroundConfig(**cfg.patchwork.model_dump())))
+
+
+def _one(i: int):
+    """(finite, ground, in radar FOV) flags of scan i."""
+    from pipeline.lidar.fov import in_radar_fov
+    from pipeline.lidar.ground import finite_mask
+
+    w = _W
+    pts = w["seq"].lidar(i)
+    fin = finite_mask(pts)
+    half_vfov = w["cfg"].fov.half_vfov_deg if w["cfg"].fov.enabled else 90.0  # ablation: every elevation is inside
+    return fin, w["ground_seg"](pts, fin), in_radar_fov(pts, w["T_radar_lidar"], half_vfov, w["max_range_m"]) & fin
+
+
 @cli_errors
 def main(
     sequence: SequenceOpt,
@@ -22,36 +55,19 @@ def main(
 ) -> None:
     """Flag ground points (Patchwork++) and points outside the radar's field of view."""
     import numpy as np
-    from tqdm import tqdm
 
-    from pipeline.errors import DataFormatError
-    from pipeline.io.sequence import open_sequence
-    from pipeline.lidar.fov import in_radar_fov
-    from pipeline.lidar.ground import GroundConfig, GroundSegmenter, finite_mask
+    from pipeline.parallel import map_scans
     from pipeline.store import atomic_store, write_dense, write_ragged
 
     setup_logging()
     p = load_params(params)
     cfg = p.segment_ground
-    seq = open_sequence(p.data.sequence_dir(sequence), p.data.dataset)
-    if len(seq.lidar_times_us) == 0:
-        raise DataFormatError(seq.root, "sequence has no lidar scans to segment")
-    T_radar_lidar = seq.T_radar_lidar()
-    max_range_m = cfg.fov.max_range_m
-    if max_range_m is None:
-        radar = seq.radar(0)
-        max_range_m = radar.num_bins * radar.resolution_m
-    ground_seg = GroundSegmenter(GroundConfig(**cfg.patchwork.model_dump()))
-    finite, ground, fov = [], [], []
-    dropped = 0
-    for i in tqdm(range(len(seq.lidar_times_us)), desc=f"segment_ground {sequence}", unit="scan"):
-        pts = seq.lidar(i)
-        fin = finite_mask(pts)
-        dropped += int((~fin).sum())
-        finite.append(fin)
-        ground.append(ground_seg(pts, fin))
-        half_vfov = cfg.fov.half_vfov_deg if cfg.fov.enabled else 90.0  # ablation: every elevation is inside
-        fov.append(in_radar_fov(pts, T_radar_lidar, half_vfov, max_range_m) & fin)
+    _init(str(params), sequence)  # checks the inputs here, before any worker starts
+    seq, max_range_m = _W["seq"], _W["max_range_m"]
+    results = map_scans(_init, (str(params), sequence), _one, len(seq.lidar_times_us), p.compute.resolved(),
+                        f"segment_ground {sequence}")
+    finite, ground, fov = ([r[k] for r in results] for k in range(3))
+    dropped = int(sum((~f).sum() for f in finite))
     total = sum(len(f) for f in finite)
     log.info("%s: %d scans, %d points, %d non-finite points dropped, %.1f %% ground, %.1f %% in radar FOV "
              "(+-%.1f deg, %.1f m)", sequence, len(finite), total, dropped, 100 * sum(g.sum() for g in ground) / max(total, 1),

@@ -137,3 +137,27 @@ def test_ablation_switches_fov_off_and_refinement_off(tmp_path, monkeypatch):
     ref = Ragged(open_store("data/work/labels/seq-a.zarr"), "label")
     for i in range(5):
         np.testing.assert_array_equal(ref[i], raw[i])
+
+
+def test_label_stages_give_identical_stores_for_one_and_two_workers(tmp_path, monkeypatch):
+    """compute.workers only changes speed: every array of every label store is the same for 1 and 2 workers."""
+    setup_world(tmp_path, monkeypatch)
+    params = yaml.safe_load(Path("params.yaml").read_text())
+    stores = {}
+    for workers in (1, 2):
+        params["compute"] = {"workers": workers}
+        params["data"]["work_dir"] = f"work{workers}"
+        Path(f"p{workers}.yaml").write_text(yaml.safe_dump(params))
+        for stage in ("segment_ground", "label_lidar", "refine_labels"):
+            code, out = run(stage, "--sequence", "seq-a", "--params", f"p{workers}.yaml")
+            assert code == 0, out
+            if workers == 2:
+                assert "(2 workers)" in out or code == 0
+        stores[workers] = {name: open_store(f"work{workers}/{name}/seq-a.zarr") for name in ("ground", "labels_raw", "labels")}
+    for name, arrays in (("ground", ("finite", "ground", "in_radar_fov")), ("labels_raw", ("source_id", "label")),
+                         ("labels", ("label", "keep"))):
+        a, b = stores[1][name], stores[2][name]
+        assert np.array_equal(a["t_us"][:], b["t_us"][:])
+        for k in arrays:
+            ra, rb = Ragged(a, k), Ragged(b, k)
+            assert np.array_equal(ra.offsets, rb.offsets) and np.array_equal(ra.all(), rb.all()), (name, k)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from pipeline.config.base import DataParams, Section
+from pipeline.config.base import ComputeParams, DataParams, Section
 from pipeline.config.lidar import EvaluateLabelsParams, LabelLidarParams, RefineLabelsParams, SegmentGroundParams
 from pipeline.config.localization import EvaluateLocalizationParams, LocalizationParams
 from pipeline.config.map import BuildMapParams
@@ -23,6 +23,7 @@ class Params(Section):
     """The whole ``params.yaml``."""
 
     data: DataParams = Field(default_factory=DataParams)
+    compute: ComputeParams = Field(default_factory=ComputeParams)
     simulate: SimulateParams = Field(default_factory=SimulateParams)
     segment_ground: SegmentGroundParams = Field(default_factory=SegmentGroundParams)
     label_lidar: LabelLidarParams = Field(default_factory=LabelLidarParams)

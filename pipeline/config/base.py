@@ -13,6 +13,19 @@ class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
 
 
+class ComputeParams(Section):
+    """How many cores the per-scan stages use. No stage lists this section as a DVC param: the results are
+    byte-identical for any number of workers (a test checks), so changing it reruns nothing."""
+
+    workers: int = Field(0, ge=0, le=256, description="processes for the per-scan loops of segment_ground, "
+                         "label_lidar, refine_labels, evaluate_labels and localize_osm (0: every core)")
+
+    def resolved(self) -> int:
+        import os
+
+        return self.workers or (os.cpu_count() or 1)
+
+
 class DataParams(Section):
     """Where the sequences live and how they split."""
 
