@@ -3,8 +3,11 @@
 For every sequence of ``data.sequences`` that has ``<groundtruth_dir>/<t_us>.label`` files, counts
 points inside the radar FOV (``keep`` of labels.zarr: finite, non-ground, in radar FOV), per
 sequence and pooled over all. Also scores each segmenter in ``compare_segmenters`` (raw and
-refined with the same thresholds) on the same points. Writes a flat metrics JSON and one
-before/after BEV PNG per sequence (its middle scan; errors in magenta where truth exists).
+refined with the same thresholds) on the same points. Writes a flat metrics JSON, one
+before/after BEV PNG per sequence (its middle scan; errors in magenta where truth exists) and, in the
+reports folder, the confusion matrices (rows truth, columns predicted; noise, vehicle, vegetation,
+building) of the raw and refined labels, per sequence and pooled: ``confusion.json``
+(``{kind: {sequence | "overall": {truth: {predicted: points}}}}``) and ``confusion.txt`` (also logged).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
     from pipeline.io.semantickitti import read_label
     from pipeline.io.sequence import open_sequence
     from pipeline.lidar.bev import bev_panel, side_by_side
-    from pipeline.lidar.metrics import confusion, iou_report
+    from pipeline.lidar.metrics import confusion, confusion_table, format_confusion, iou_report
     from pipeline.lidar.refine import refine
     from pipeline.lidar.segmenters import ScanInput, get_segmenter
     from pipeline.lidar.taxonomy import class_lut, to_classes
@@ -51,6 +54,8 @@ def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
     kinds = ["raw", "refined"] + [f"{n}_{s}" for n in others for s in ("raw", "refined")]
     pooled = {k: np.zeros((4, 4), dtype=np.int64) for k in kinds}
     metrics: dict[str, float] = {}
+    tables: dict[str, dict] = {k: {} for k in kinds}  # kind -> sequence | overall -> truth -> predicted -> points
+    text: list[str] = []
     reports = Path(cfg.reports_dir)
     with atomic_path(reports, is_dir=True) as tmp_reports:
         tmp_reports.mkdir(parents=True, exist_ok=True)
@@ -91,15 +96,24 @@ def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
                 for kind, cm in cms.items():
                     pooled[kind] += cm
                     metrics.update({f"{sequence}_{key}": v for key, v in iou_report(cm, kind).items()})
+                    tables[kind][sequence] = confusion_table(cm)
+                    text.append(f"{sequence} {kind} (rows truth, columns predicted):\n{format_confusion(cm)}")
         if any(cm.sum() for cm in pooled.values()):
             for kind, cm in pooled.items():
                 metrics.update({f"overall_{key}": v for key, v in iou_report(cm, kind).items()})
+                tables[kind]["overall"] = confusion_table(cm)
+                text.append(f"overall {kind} (rows truth, columns predicted):\n{format_confusion(cm)}")
+                if kind in ("raw", "refined"):
+                    log.info("confusion of the %s labels, all sequences (rows truth, columns predicted):\n%s",
+                             kind, format_confusion(cm))
             for c in ("vehicle", "vegetation", "building"):
                 metrics[f"overall_refine_gain_iou_{c}"] = (metrics[f"overall_refined_iou_{c}"]
                                                            - metrics[f"overall_raw_iou_{c}"])
             metrics["overall_points_evaluated"] = int(pooled["raw"].sum())
         else:
             log.warning("no sequence has ground truth under %s; metrics file is empty", cfg.groundtruth_dir)
+        (tmp_reports / "confusion.json").write_text(json.dumps(tables, indent=2) + "\n")
+        (tmp_reports / "confusion.txt").write_text("\n\n".join(text) + "\n")
     clean = {k: (None if isinstance(v, float) and np.isnan(v) else v) for k, v in sorted(metrics.items())}
     write_text_atomic(cfg.metrics, json.dumps(clean, indent=2) + "\n")
     save_resolved(reports, evaluate_labels=cfg, refine_labels=p.refine_labels, label_lidar=p.label_lidar)

@@ -67,7 +67,8 @@ def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
         assert np.array_equal(keep[i], finite[i] & ~ground[i] & fov[i])
         assert refined[i].dtype == np.uint8 and len(refined[i]) == len(finite[i])
 
-    code, out = run("evaluate_labels")
+    with caplog.at_level("INFO"):
+        code, out = run("evaluate_labels")
     assert code == 0, out
     m = json.loads(Path("data/metrics/labels.json").read_text())
     for c in ("vehicle", "vegetation", "building"):
@@ -79,6 +80,19 @@ def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
     for i in range(5):
         assert np.array_equal(refined[i] == 1, lab[i] == 1), i
     assert Path("data/reports/labels/seq-a.png").is_file()
+    # the confusion matrices (rows truth, columns predicted) agree with the IoUs of the metrics file
+    cms = json.loads(Path("data/reports/labels/confusion.json").read_text())
+    classes = ["noise", "vehicle", "vegetation", "building"]
+    for kind in ("raw", "refined", "geometric_raw"):
+        assert set(cms[kind]) == {"seq-a", "overall"}
+        cm = np.array([[cms[kind]["overall"][t][q] for q in classes] for t in classes])
+        assert cm.sum() == m["overall_points_evaluated"]
+        for c, name in enumerate(classes):
+            union = cm[c].sum() + cm[:, c].sum() - cm[c, c]
+            assert np.isclose(cm[c, c] / union, m[f"overall_{kind}_iou_{name}"]), (kind, name)
+    text = Path("data/reports/labels/confusion.txt").read_text()
+    assert "overall raw (rows truth, columns predicted)" in text and "overall refined" in text
+    assert "confusion of the refined labels" in caplog.text
 
 
 def test_wrong_length_truth_and_unknown_segmenter_fail_clearly(tmp_path, monkeypatch):

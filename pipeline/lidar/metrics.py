@@ -43,3 +43,24 @@ def iou_report(cm: np.ndarray, prefix: str) -> dict[str, float]:
     out = {f"{prefix}_iou_{name}": float(iou[c]) for c, name in enumerate(CLASSES)}
     out[f"{prefix}_miou"] = mean_iou(iou)
     return out
+
+
+def confusion_table(cm: np.ndarray, classes: tuple[str, ...] = CLASSES) -> dict[str, dict[str, int]]:
+    """``{truth class: {predicted class: points}}`` of a [C, C] confusion matrix (rows truth)."""
+    return {t: {q: int(cm[i, j]) for j, q in enumerate(classes)} for i, t in enumerate(classes)}
+
+
+def format_confusion(cm: np.ndarray, classes: tuple[str, ...] = CLASSES) -> str:
+    """A [C, C] confusion matrix as text: one row per truth class, one column per predicted class,
+    each row also as shares of its truth points."""
+    w = max(10, *(len(c) + 1 for c in classes))
+    corner = "truth \\ pred"
+    head = f"{corner:>{w}}" + "".join(f"{c:>{w}}" for c in classes) + f"{'recall':>{w}}"
+    rows = [head]
+    for i, c in enumerate(classes):
+        total = cm[i].sum()
+        shares = "".join(f"{(cm[i, j] / total if total else float('nan')):>{w}.3f}" for j in range(len(classes)))
+        rows.append(f"{c:>{w}}" + "".join(f"{int(v):>{w}d}" for v in cm[i])
+                    + f"{(cm[i, i] / total if total else float('nan')):>{w}.3f}")
+        rows.append(f"{'':>{w}}" + shares)
+    return "\n".join(rows)
