@@ -173,11 +173,43 @@ label_lidar:
     classes: []              # taxonomy name per logit channel (empty: the model's `classes` attribute)
     taxonomy: semantickitti  # semantickitti | nuscenes
     chunk_points: 200000     # points per forward pass
-  simulated:                 # ground truth + model-like errors (stands in for a pretrained network)
+  simulated:                 # ground truth + model-like errors (stands in for a pretrained network; see
+                             # pipeline/lidar/segmenters/simulated.py). Each *_rate is that of a near, dense point,
+                             # patch or segment, multiplied by the difficulty (1 + range_gain r / range_ref_m)
+                             # (1 + sparsity_gain max(0, 1 - n / dense_neighbours)), capped at max_rate.
+                             # Rates chosen on data.val with `python bench/sim_segmenter_quality.py --every 10`
+                             # (98 scans, 57.6k in-FOV points), point IoU vehicle / vegetation / building raw ->
+                             # refined: building_to_vegetation 0.08, vegetation_to_building 0.04, fine 0.03, vehicle
+                             # part 0.08, whole 0.03: 0.874 / 0.256 / 0.689 -> 0.874 / 0.355 / 0.789; b2v 0.04, v2b
+                             # 0.03, fine 0.02, part 0.1, whole 0.04: 0.845 / 0.371 / 0.778 -> 0.845 / 0.453 / 0.826;
+                             # b2v 0.05, v2b 0.02, fine 0.03, part 0.12: 0.830 / 0.338 / 0.752 -> 0.830 / 0.427 / 0.812;
+                             # chosen (below): 0.844 / 0.418 / 0.801 -> 0.844 / 0.498 / 0.841 (raw error rate of object
+                             # points, all of the scan: 0.09 at 0-10 m, 0.16 at 20-40 m, 0.22 at 40-80 m, 0.33 beyond)
     groundtruth_dir: groundtruth/lidar  # per-scan .label files, relative to the sequence folder
-    building_patch_fraction: 0.2  # share of building points turned vegetation, in patches
-    patch_radius_m: 2.5      # radius of one building->vegetation patch
-    veg_scatter_fraction: 0.1  # share of vegetation points labelled building
+    range_ref_m: 50.0        # range r (horizontal, m) at which the range factor is 1 + range_gain
+    range_gain: 1.0          # far points are harder: fewer beams hit them, less context
+    sparsity_gain: 1.0       # isolated points are harder: a network sees little shape around them
+    density_radius_m: 1.5    # n: non-ground neighbours counted within this radius
+    dense_neighbours: 20     # a point with this many neighbours is not sparse
+    max_rate: 0.9            # cap of every rate after the difficulty factor
+    point_noise_rate: 0.003  # isolated points flipped to a random other class (the few salt-and-pepper errors)
+    fine_patch_m: 0.75       # size of the fine patches (Voronoi cells of one random seed per voxel of this size)
+    boundary_m: 0.5          # a bleeding fine patch takes the class of another object within this distance
+    boundary_rate: 0.05      # fine patches bleeding across an object boundary (blurred borders: car/hedge, wall/tree)
+    vegetation_fine_to_building_rate: 0.02  # fine vegetation patches as building (building clusters inside trees)
+    patch_m: 3.0             # size of the patches of the three errors below
+    building_to_vegetation_rate: 0.03  # building patches as vegetation (facades behind trees, irregular walls)
+    vegetation_to_building_rate: 0.02  # vegetation patches as building (dense, flat-looking crowns beside walls)
+    object_to_noise_rate: 0.02  # building / vegetation patches as noise (low or sparse parts read as clutter)
+    segment_link_m: 1.0      # points without an instance id form segments through touching voxels of this size
+    vehicle_whole_rate: 0.04  # whole vehicles as building or noise (small, far, few-point vehicles)
+    vehicle_to_building_share: 0.5  # share of those labelled building (the rest noise)
+    vehicle_part_rate: 0.1   # vehicles with their top as building (van / bus roofs) or their bottom as noise (wheels)
+    vehicle_part_fraction: 0.3  # mean share of the vehicle's height that part takes
+    fence_to_vegetation_rate: 0.15  # whole fences / low structures as vegetation
+    hedge_to_fence_rate: 0.1  # low vegetation segments (hedges) as fence
+    hedge_max_height_m: 2.0  # vegetation segments of smaller vertical extent count as hedges
+    noise_object_rate: 0.2   # poles, signs, persons labelled as the nearest object (a pole at a wall as building)
     seed: 0                  # random seed (combined with each scan's time)
   class_map:                 # source class -> noise | vehicle | vegetation | building (SPEC section 1)
     semantickitti:           # SemanticKITTI training classes (raw ids collapse via the learning map)

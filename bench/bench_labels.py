@@ -66,8 +66,7 @@ def run(p, n: int, azimuths: int) -> None:
     print(f"label_lidar geometric: {rate(geo, inputs):6.1f} scans/s (target >= 5)")
     lut = class_lut("semantickitti", p.label_lidar.class_map.semantickitti)
     sim = p.label_lidar.simulated
-    labels = [to_classes(add_errors(s[0][:, :3].astype(float), s[1], rng, sim.building_patch_fraction,
-                                    sim.patch_radius_m, sim.veg_scatter_fraction, ~f[0]), lut)
+    labels = [to_classes(add_errors(s[0][:, :3].astype(float), s[1], rng, sim, usable=~f[0]), lut)
               for s, f in zip(scans, flags, strict=True)]
     rcfg = refine_config(p.refine_labels)
     for scope in ("fov", "nonground"):

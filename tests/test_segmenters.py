@@ -3,6 +3,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from scipy.spatial import cKDTree
 
 from pipeline.config import Params
 from pipeline.errors import ConfigError, DataFormatError
@@ -10,7 +11,8 @@ from pipeline.io.semantickitti import RAW_IDS, write_label
 from pipeline.lidar.ground import GroundSegmenter, finite_mask
 from pipeline.lidar.metrics import iou_per_class
 from pipeline.lidar.segmenters import ScanInput, get_segmenter, registered
-from pipeline.lidar.taxonomy import BUILDING, VEGETATION, class_lut, to_classes
+from pipeline.lidar.segmenters.simulated import add_errors
+from pipeline.lidar.taxonomy import BUILDING, NOISE, VEGETATION, VEHICLE, class_lut, to_classes
 from pipeline.lidar.testscene import cast, random_scene
 
 T0 = 1_600_000_000_000_000
@@ -94,26 +96,130 @@ def test_torchscript_segmenter_runs_a_scripted_model(tmp_path):
         get_segmenter("torchscript", cfg.model_copy(update={"model": str(tmp_path / "none.pt")}))
 
 
-def test_simulated_segmenter_adds_seeded_errors_of_the_two_kinds(tmp_path):
-    rng = np.random.default_rng(5)
+def _simulated_scene(tmp_path, seed=5):
+    rng = np.random.default_rng(seed)
     pts, truth = cast(random_scene(rng), rng, beams=32, azimuths=1024)
     write_label(tmp_path / "groundtruth" / "lidar" / f"{T0}.label", truth)
+    return pts, truth, truth == RAW_IDS["road"]
+
+
+def test_simulated_segmenter_is_seeded_and_errs_on_every_class(tmp_path):
+    pts, truth, ground = _simulated_scene(tmp_path)
     cfg = Params().label_lidar.simulated
     seg = get_segmenter("simulated", cfg)
-    ground = truth == RAW_IDS["road"]
     ids = seg(scan_of(pts, root=tmp_path, ground=ground))
     assert np.array_equal(ids, seg(scan_of(pts, root=tmp_path, ground=ground)))  # seeded
     other = get_segmenter("simulated", cfg.model_copy(update={"seed": 1}))(scan_of(pts, root=tmp_path, ground=ground))
     assert not np.array_equal(ids, other)
-    g, p = to_classes(truth, SK_LUT), to_classes(ids, SK_LUT)
-    changed = g != p
-    assert set(zip(g[changed].tolist(), p[changed].tolist(), strict=True)) <= {(BUILDING, VEGETATION),
-                                                                               (VEGETATION, BUILDING)}
-    b2v = ((g == BUILDING) & (p == VEGETATION)).sum() / (g == BUILDING).sum()
-    v2b = ((g == VEGETATION) & (p == BUILDING)).sum() / (g == VEGETATION).sum()
-    assert 0.19 <= b2v < 0.35 and 0.07 < v2b < 0.13
+    assert np.array_equal(ids[ground], truth[ground])  # ground points keep their truth
+    g, p = to_classes(truth, SK_LUT)[~ground], to_classes(ids, SK_LUT)[~ground]
+    pairs = {(a, b) for a, b in zip(g[g != p].tolist(), p[g != p].tolist(), strict=True)}
+    for pair in ((VEHICLE, BUILDING), (VEHICLE, NOISE), (BUILDING, VEGETATION), (VEGETATION, BUILDING),
+                 (BUILDING, NOISE), (VEGETATION, NOISE)):
+        assert pair in pairs, pair
+    assert pairs & {(NOISE, VEHICLE), (NOISE, VEGETATION), (NOISE, BUILDING)}
+    iou = iou_per_class(p, g)
+    assert 0.6 < iou[VEHICLE] < 0.98 and 0.5 < iou[BUILDING] < 0.98 and 0.2 < iou[VEGETATION] < 0.95, iou
     with pytest.raises(DataFormatError, match="does not exist"):
         seg(scan_of(pts, root=tmp_path, t_us=T0 + 5))
+
+
+def walls(rng, ranges_m, points_per_wall, n_walls=40):
+    """Building walls (instance per wall) 6 m long and 3 m high, facing the sensor at each of ``ranges_m``,
+    spread in azimuth; ``points_per_wall`` points each. Returns (xyz [N, 3], raw ids [N], instance [N], range [N])."""
+    xyz, inst, rng_of = [], [], []
+    for k, r in enumerate(ranges_m):
+        for w in range(n_walls):
+            az = 2 * np.pi * (w + 0.5 * k) / n_walls
+            u, z = rng.uniform(-3, 3, points_per_wall), rng.uniform(0, 3, points_per_wall)
+            c, s = np.cos(az), np.sin(az)
+            xyz.append(np.c_[r * c - u * s, r * s + u * c, z])
+            inst += [1 + k * n_walls + w] * points_per_wall
+            rng_of += [r] * points_per_wall
+    xyz = np.vstack(xyz)
+    return xyz, np.full(len(xyz), RAW_IDS["building"]), np.array(inst), np.array(rng_of)
+
+
+def _error_rate(cfg, xyz, ids, inst, seeds=range(4)):
+    wrong = np.zeros(len(ids))
+    for s in seeds:
+        wrong += add_errors(xyz, ids, np.random.default_rng(s), cfg, instance_ids=inst) != ids
+    return wrong / len(seeds)
+
+
+def test_simulated_errors_grow_with_range_and_sparsity():
+    rng = np.random.default_rng(0)
+    cfg = Params().label_lidar.simulated.model_copy(update={"building_to_vegetation_rate": 0.1})
+    xyz, ids, inst, r = walls(rng, [10.0, 90.0], 400)  # equally dense walls near and far
+    wrong = _error_rate(cfg, xyz, ids, inst)
+    near, far = wrong[r == 10].mean(), wrong[r == 90].mean()
+    assert far > 1.8 * near > 0.02, (near, far)
+    flat = _error_rate(cfg.model_copy(update={"range_gain": 0.0}), xyz, ids, inst)
+    assert flat[r == 90].mean() < 1.3 * flat[r == 10].mean()  # the range gain makes the difference
+    # sparse walls (a point per ~4 m^2 neighbourhood) at the same range err more than dense ones
+    xyz_s, ids_s, inst_s, _ = walls(rng, [30.0], 6)
+    xyz_d, ids_d, inst_d, _ = walls(rng, [30.0], 400)
+    for gain, lo, hi in ((cfg.sparsity_gain, 1.4, np.inf), (0.0, 0.8, 1.2)):  # without the gain: no difference
+        c = cfg.model_copy(update={"sparsity_gain": gain})
+        sparse = _error_rate(c, xyz_s, ids_s, inst_s, seeds=range(40)).mean()
+        dense = _error_rate(c, xyz_d, ids_d, inst_d, seeds=range(20)).mean()
+        assert lo < sparse / dense < hi, (gain, sparse, dense)
+
+
+def test_simulated_errors_are_spatially_coherent(tmp_path):
+    pts, truth, ground = _simulated_scene(tmp_path, seed=3)
+    ids = get_segmenter("simulated", Params().label_lidar.simulated)(scan_of(pts, root=tmp_path, ground=ground))
+    m = ~ground & finite_mask(pts)
+    xyz, wrong = pts[m, :3].astype(float), (ids != truth)[m]
+    rate = wrong.mean()
+    assert 0.03 < rate < 0.4, rate
+    _, nb = cKDTree(xyz).query(xyz[wrong], k=2)
+    both = wrong[nb[:, 1]].mean()  # share of wrong points whose nearest neighbour is wrong too
+    assert both > 0.6 and both > 3 * rate, (both, rate)  # salt-and-pepper would give about ``rate``
+
+
+def test_simulated_segmenter_mislabels_vehicles_whole_and_in_parts():
+    rng = np.random.default_rng(2)
+    cfg = Params().label_lidar.simulated.model_copy(update={"vehicle_whole_rate": 0.2, "vehicle_part_rate": 0.3})
+    xyz, inst = [], []
+    for v in range(60):  # 60 boxes of car points at 8-60 m
+        az, r = 2 * np.pi * v / 60, 8 + v
+        box = rng.uniform([-2, -0.9, 0.2], [2, 0.9, 1.6], (150, 3))
+        xyz.append(box + [r * np.cos(az), r * np.sin(az), 0])
+        inst += [v + 1] * 150
+    xyz, inst = np.vstack(xyz), np.array(inst)
+    ids = np.full(len(xyz), RAW_IDS["car"])
+    out = to_classes(add_errors(xyz, ids, np.random.default_rng(0), cfg, instance_ids=inst), SK_LUT)
+    share_wrong = np.bincount(inst, out != VEHICLE)[1:] / 150
+    whole = share_wrong > 0.95
+    part = (share_wrong > 0.1) & (share_wrong < 0.7)
+    assert 3 <= whole.sum() <= 40 and part.sum() >= 3, share_wrong.round(2)
+    for v in np.flatnonzero(part) + 1:  # a part is the top (as building) or the bottom (as noise) of the car
+        sel = (inst == v) & (out != VEHICLE)
+        z_wrong, z_ok = xyz[sel, 2], xyz[(inst == v) & (out == VEHICLE), 2]
+        top = np.median(z_wrong) > np.median(z_ok)
+        if (out[sel] == BUILDING).mean() > 0.9:
+            assert top
+        elif (out[sel] == NOISE).mean() > 0.9:
+            assert not top
+    assert set(out[whole.repeat(150)].tolist()) <= {BUILDING, NOISE}
+
+
+def test_refinement_never_loses_vehicles_of_the_simulated_segmenter(tmp_path):
+    from pipeline.lidar.refine import RefineConfig, refine
+
+    for seed in (5, 6):
+        pts, truth, ground = _simulated_scene(tmp_path, seed)
+        ids = get_segmenter("simulated", Params().label_lidar.simulated)(scan_of(pts, root=tmp_path, ground=ground))
+        g, raw = to_classes(truth, SK_LUT), to_classes(ids, SK_LUT)
+        m = ~ground & finite_mask(pts)
+        assert ((g == VEHICLE) & (raw != VEHICLE))[m].sum() > 0  # the segmenter does miss vehicle points
+        out, _ = refine(pts[:, :3], raw, RefineConfig(radius_m=3.0, eps_m=3.5, min_cluster_points=5,
+                                                       planar_ratio=0.2), mask=m)
+        assert ((out == VEHICLE) & (g == VEHICLE)).sum() >= ((raw == VEHICLE) & (g == VEHICLE)).sum()
+        before, after = iou_per_class(raw[m], g[m]), iou_per_class(out[m], g[m])
+        assert after[VEHICLE] >= before[VEHICLE]
+        assert after[BUILDING] > before[BUILDING] and after[VEGETATION] > before[VEGETATION], (before, after)
 
 
 def test_geometric_segmenter_on_a_ray_cast_street():

@@ -97,13 +97,39 @@ class TorchscriptParams(Section):
 
 
 class SimulatedParams(Section):
-    """Ground truth with model-like errors (synthetic world only)."""
+    """Ground truth with model-like errors (synthetic world only): pipeline/lidar/segmenters/simulated.py.
+
+    Every ``*_rate`` is that of a near, dense point / patch / segment; it grows with the difficulty
+    ``(1 + range_gain r / range_ref_m) (1 + sparsity_gain max(0, 1 - n / dense_neighbours))``."""
 
     groundtruth_dir: str = Field("groundtruth/lidar", description="per-scan .label files, relative to the sequence")
-    building_patch_fraction: float = Field(0.2, ge=0, le=1, description="share of building points turned "
-                                           "vegetation, in patches")
-    patch_radius_m: float = Field(2.5, gt=0, description="radius of one building->vegetation patch")
-    veg_scatter_fraction: float = Field(0.1, ge=0, le=1, description="share of vegetation points labelled building")
+    range_ref_m: float = Field(50.0, gt=0, description="range at which the range factor is 1 + range_gain")
+    range_gain: float = Field(1.0, ge=0, description="growth of every error rate with range")
+    sparsity_gain: float = Field(1.0, ge=0, description="growth of every error rate for isolated points")
+    density_radius_m: float = Field(1.5, gt=0, description="neighbours counted within this radius")
+    dense_neighbours: int = Field(20, ge=1, description="a point with this many neighbours is not sparse")
+    max_rate: float = Field(0.9, ge=0, le=1, description="cap of every rate after the difficulty factor")
+    point_noise_rate: float = Field(0.003, ge=0, le=1, description="isolated points flipped to a random class")
+    fine_patch_m: float = Field(0.75, gt=0, description="size of the fine patches (boundary bleeding, clusters)")
+    boundary_m: float = Field(0.5, gt=0, description="a fine patch bleeds into another class within this")
+    boundary_rate: float = Field(0.05, ge=0, le=1, description="fine patches taking the class they touch")
+    vegetation_fine_to_building_rate: float = Field(0.02, ge=0, le=1, description="fine vegetation "
+                                                    "patches labelled building (building clusters in trees)")
+    patch_m: float = Field(3.0, gt=0, description="size of the patches")
+    building_to_vegetation_rate: float = Field(0.03, ge=0, le=1, description="building patches as vegetation")
+    vegetation_to_building_rate: float = Field(0.02, ge=0, le=1, description="vegetation patches as building")
+    object_to_noise_rate: float = Field(0.02, ge=0, le=1, description="building / vegetation patches as noise")
+    segment_link_m: float = Field(1.0, gt=0, description="points without an instance id join a segment "
+                                  "through voxels of this size")
+    vehicle_whole_rate: float = Field(0.04, ge=0, le=1, description="whole vehicles as building or noise")
+    vehicle_to_building_share: float = Field(0.5, ge=0, le=1, description="share of those as building")
+    vehicle_part_rate: float = Field(0.1, ge=0, le=1, description="vehicles with their top as building "
+                                     "or their bottom as noise")
+    vehicle_part_fraction: float = Field(0.3, gt=0, le=1, description="mean share of the height of that part")
+    fence_to_vegetation_rate: float = Field(0.15, ge=0, le=1, description="whole fences as vegetation")
+    hedge_to_fence_rate: float = Field(0.1, ge=0, le=1, description="low vegetation segments as fence")
+    hedge_max_height_m: float = Field(2.0, gt=0, description="vegetation segments lower than this are hedges")
+    noise_object_rate: float = Field(0.2, ge=0, le=1, description="poles, signs, persons as the nearest object")
     seed: int = Field(0, description="random seed (combined with the scan time)")
 
 
