@@ -97,6 +97,17 @@ def test_tune_refine_runs_on_the_val_split(val_project, capsys):
     assert best["scope"] in ("fov", "nonground") and best["eps_m"] > 0
 
 
+def test_sim_segmenter_quality_runs_on_the_val_split(val_project, capsys):
+    res = _script("sim_segmenter_quality").main(["--params", str(val_project / "params.yaml"), "--every", "2",
+                                                 "--max-scans", "2"])
+    out = capsys.readouterr().out
+    assert re.search(r"validation split \['[^']+'\]: 2 scans \(every 2th\)", out), out
+    assert "raw confusion (rows truth, columns predicted)" in out and "refined confusion" in out
+    cm_raw, cm_ref = res["raw_confusion"], res["refined_confusion"]
+    assert cm_raw.sum() == cm_ref.sum() > 0
+    assert cm_ref[1, 1] >= cm_raw[1, 1] and cm_ref[:, 1].sum() == cm_raw[:, 1].sum()  # vehicles are kept
+
+
 def test_tune_geometric_runs_on_the_val_split(val_project, capsys):
     best = _script("tune_geometric").main(["--params", str(val_project / "params.yaml"), "--max-scans", "2",
                                            "--only", "planar_thr", "--grid", "planar_thr=0.4,0.5",
