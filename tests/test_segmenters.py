@@ -205,6 +205,29 @@ def test_simulated_segmenter_mislabels_vehicles_whole_and_in_parts():
     assert set(out[whole.repeat(150)].tolist()) <= {BUILDING, NOISE}
 
 
+def test_simulated_segmenter_confuses_fences_and_hedges_with_vegetation():
+    rng = np.random.default_rng(4)
+    cfg = Params().label_lidar.simulated.model_copy(update={"fence_to_vegetation_rate": 0.3,
+                                                            "hedge_to_fence_rate": 0.3})
+    xyz, ids, inst = [], [], []
+    for k in range(90):  # 30 fences (planes 1.5 m high), 30 hedges (1.2 m), 30 tree crowns (2-6 m), 10-40 m away
+        kind, az, r = k % 3, 2 * np.pi * k / 90, 10 + k / 3
+        box = (([-3, -0.02, 0], [3, 0.02, 1.5]), ([-3, -0.5, 0], [3, 0.5, 1.2]), ([-2, -2, 2], [2, 2, 6]))[kind]
+        pts = rng.uniform(*box, (200, 3))
+        xyz.append(pts + [r * np.cos(az), r * np.sin(az), 0])
+        ids += [RAW_IDS["fence"] if kind == 0 else RAW_IDS["vegetation"]] * 200
+        inst += [k + 1] * 200
+    xyz, ids, inst = np.vstack(xyz), np.array(ids), np.array(inst)
+    out = add_errors(xyz, ids, np.random.default_rng(0), cfg, instance_ids=inst)
+    kind = (inst - 1) % 3
+    whole = {name: np.bincount(inst[kind == k], out[kind == k] == raw)[1 + k::3] / 200
+             for k, name, raw in ((0, "fence", RAW_IDS["vegetation"]), (1, "hedge", RAW_IDS["fence"]),
+                                  (2, "tree", RAW_IDS["fence"]))}
+    assert 2 <= (whole["fence"] > 0.95).sum() <= 25, whole["fence"]  # whole fences as vegetation
+    assert 2 <= (whole["hedge"] > 0.95).sum() <= 25, whole["hedge"]  # whole hedges as fence
+    assert (whole["tree"] > 0.5).sum() == 0  # tall vegetation is no hedge
+
+
 def test_refinement_never_loses_vehicles_of_the_simulated_segmenter(tmp_path):
     from pipeline.lidar.refine import RefineConfig, refine
 
