@@ -184,7 +184,9 @@ label_lidar:
                              # 0.03, fine 0.02, part 0.1, whole 0.04: 0.845 / 0.371 / 0.778 -> 0.845 / 0.453 / 0.826;
                              # b2v 0.05, v2b 0.02, fine 0.03, part 0.12: 0.830 / 0.338 / 0.752 -> 0.830 / 0.427 / 0.812;
                              # chosen (below): 0.844 / 0.418 / 0.801 -> 0.844 / 0.498 / 0.841 (raw error rate of object
-                             # points, all of the scan: 0.09 at 0-10 m, 0.16 at 20-40 m, 0.22 at 40-80 m, 0.33 beyond)
+                             # points, all of the scan: 0.09 at 0-10 m, 0.16 at 20-40 m, 0.22 at 40-80 m, 0.33 beyond);
+                             # seeds 1 / 2: 0.863 / 0.402 / 0.800 and 0.852 / 0.397 / 0.792 raw; all 979 val scans
+                             # (--every 1): 0.846 / 0.404 / 0.798 -> 0.846 / 0.469 / 0.834
     groundtruth_dir: groundtruth/lidar  # per-scan .label files, relative to the sequence folder
     range_ref_m: 50.0        # range r (horizontal, m) at which the range factor is 1 + range_gain
     range_gain: 1.0          # far points are harder: fewer beams hit them, less context

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> dict:
         band_err[:, 1] += np.bincount(band[obj], minlength=len(band_err))
         n += 1
     raw_iou, ref_iou = iou_from_confusion(cm_raw), iou_from_confusion(cm_ref)
-    print(f"validation split {seqs}: {n} scans (every {args.every}th), {int(cm_raw.sum())} in-FOV non-ground "
+    print(f"validation split {seqs}: {n} scans (every {args.every}-th scan), {int(cm_raw.sum())} in-FOV non-ground "
           f"points; segmenter {t_seg / max(n, 1) * 1e3:.0f} ms/scan, refinement {t_ref / max(n, 1) * 1e3:.0f} ms/scan")
     print("IoU per class        " + "  ".join(f"{c:>10}" for c in CLASSES))
     print("  raw                " + "  ".join(f"{v:10.3f}" for v in raw_iou))
