@@ -101,7 +101,7 @@ def test_sim_segmenter_quality_runs_on_the_val_split(val_project, capsys):
     res = _script("sim_segmenter_quality").main(["--params", str(val_project / "params.yaml"), "--every", "2",
                                                  "--max-scans", "2"])
     out = capsys.readouterr().out
-    assert re.search(r"validation split \['[^']+'\]: 2 scans \(every 2th\)", out), out
+    assert re.search(r"validation split \['[^']+'\]: 2 scans \(every 2-th scan\)", out), out
     assert "raw confusion (rows truth, columns predicted)" in out and "refined confusion" in out
     cm_raw, cm_ref = res["raw_confusion"], res["refined_confusion"]
     assert cm_raw.sum() == cm_ref.sum() > 0
