@@ -281,6 +281,7 @@ evaluate_labels:
   bev_half_width_m: 50.0     # the picture covers +-this around the lidar
   bev_px_per_m: 8.0          # picture resolution
   compare_segmenters: [geometric]  # also score these segmenters (raw and refined) on the same points
+  compare_every: 4           # ... on every 4th scan only (they rerun segmenter + refinement; the configured labels: every scan)
 
 render_bev:
   range_pool: 4              # raw range bins pooled (max) into one BEV bin

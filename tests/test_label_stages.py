@@ -33,6 +33,7 @@ def setup_world(tmp_path, monkeypatch, segmenter="simulated"):
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["data"].update(sequences=["seq-a"], train=["seq-a"], val=[], test=[])
     params["label_lidar"]["segmenter"] = segmenter
+    params["evaluate_labels"]["compare_every"] = 1   # the compared segmenter on every scan: same points as raw
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     return times
 

@@ -191,3 +191,5 @@ class EvaluateLabelsParams(Section):
     bev_px_per_m: float = Field(8.0, gt=0, description="BEV picture resolution")
     compare_segmenters: list[str] = Field(default_factory=lambda: ["geometric"],
                                           description="also score these segmenters (raw and refined)")
+    compare_every: int = Field(4, ge=1, description="score compare_segmenters on every n-th scan only (they run "
+                               "their segmenter and the refinement again; the configured labels use every scan)")

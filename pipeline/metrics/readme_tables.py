@@ -38,8 +38,10 @@ def segmentation_table(labels: dict | None, seg: dict | None, *, segmenter: str,
     if labels:
         rows.append(_row(f"LiDAR labels, `{segmenter}` segmenter, raw → refined (point IoU in radar FOV, all sequences)",
                          _pair(labels, "overall_raw_iou_{c}", "overall_refined_iou_{c}", " → ")))
+        every = int(labels.get("overall_compare_every") or 1)
+        subset = f" (every {every}th scan)" if every > 1 else ""
         for name in compare:
-            rows.append(_row(f"LiDAR labels, `{name}` segmenter, raw → refined",
+            rows.append(_row(f"LiDAR labels, `{name}` segmenter, raw → refined{subset}",
                              _pair(labels, f"overall_{name}_raw_iou_{{c}}", f"overall_{name}_refined_iou_{{c}}", " → ")))
     if seg:
         w = any(k.startswith("weather_") for k in seg)

@@ -50,8 +50,10 @@ def refinement(labels: dict) -> Section:
             cells.append(f"{fmt(raw)} → {fmt(ref)}")
         if any(c != "– → –" for c in cells):
             rows.append([name, *cells])
+    every = int(_num(labels.get("overall_compare_every")) or 1)
+    subset = f" The other segmenters are scored on every {every}th scan." if every > 1 else ""
     return Section("Label refinement (Algorithm 1): LiDAR point IoU, raw → refined",
-                   "Inside the radar's vertical field of view, every sequence with ground truth pooled.",
+                   "Inside the radar's vertical field of view, every sequence with ground truth pooled." + subset,
                    [Table(["segmenter", *CLASSES], rows)])
 
 
