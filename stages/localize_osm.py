@@ -67,8 +67,21 @@ def main(
         raise ConfigError(f"{params}: localization.variants is empty: nothing to localize")
     for name in names:  # every input is checked before the first variant writes
         _inputs(cfg, sequence, name)
-    for name in names:
-        _localize_one(cfg, sequence, name)
+    workers = min(cfg.compute.resolved(), len(names))
+    if workers <= 1:
+        for name in names:
+            _localize_one(cfg, sequence, name)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:  # one variant per process
+        list(pool.map(_localize_worker, [str(params)] * len(names), [sequence] * len(names), names))
+
+
+def _localize_worker(params_path: str, sequence: str, variant: str) -> None:
+    setup_logging()
+    _localize_one(load_params(params_path), sequence, variant)
 
 
 def _inputs(cfg, sequence: str, variant: str):

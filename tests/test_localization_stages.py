@@ -253,3 +253,22 @@ def test_error_cases_name_the_file_and_write_nothing(project, capsys):
     assert "odo_short" in err and f"has {N_SCANS - 5} poses" in err
     # an unknown variant
     _expect_error(root, _params(root, "e4", out_dir=str(root / "err4")), variant="lidar_only")
+
+
+def test_all_variants_in_two_processes_match_one_by_one(project):
+    """The stage's default (every variant, compute.workers processes) writes what single-variant calls write."""
+    from stages.localize_osm import main as localize
+
+    root, _, _ = project
+    variants = yaml.safe_load((root / "params.yaml").read_text())["localization"]["variants"]
+    one = _params(root, "one", out_dir=str(root / "loc_one"))
+    for v in variants:
+        localize(sequence=SEQ, variant=v, params=one)
+    two = _params(root, "two", out_dir=str(root / "loc_two"))
+    p = yaml.safe_load(two.read_text())
+    p["compute"] = {"workers": 2}
+    two.write_text(yaml.safe_dump(p))
+    localize(sequence=SEQ, variant=None, params=two)
+    for v in variants:
+        for f in (f"{SEQ}.txt", f"{SEQ}.tum", f"{SEQ}/log.csv"):
+            assert (root / "loc_two" / v / f).read_bytes() == (root / "loc_one" / v / f).read_bytes(), (v, f)
