@@ -98,12 +98,15 @@ def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
     tables: dict[str, dict] = {k: {} for k in kinds}  # kind -> sequence | overall -> truth -> predicted -> points
     text: list[str] = []
     reports = Path(cfg.reports_dir)
+    looked: list[Path] = []  # truth folders that do not exist (real data has none)
     with atomic_path(reports, is_dir=True) as tmp_reports:
         tmp_reports.mkdir(parents=True, exist_ok=True)
         for sequence in p.data.sequences:
             _init(str(params), sequence)
             seq, t_us, keep = _W["seq"], _W["t_us"], _W["keep"]
             has_gt = _W["gt_dir"].is_dir()
+            if not has_gt:
+                looked.append(_W["gt_dir"])
             cms = {k: np.zeros((4, 4), dtype=np.int64) for k in kinds}
             if has_gt:
                 for scan_cms in map_scans(_init, (str(params), sequence), _one, len(t_us), p.compute.resolved(),
@@ -140,7 +143,8 @@ def main(params: ParamsOpt = DEFAULT_PARAMS) -> None:
             metrics["overall_points_evaluated"] = int(pooled["raw"].sum())
             metrics["overall_compare_every"] = int(cfg.compare_every)
         else:
-            log.warning("no sequence has ground truth under %s; metrics file is empty", cfg.groundtruth_dir)
+            log.warning("no sequence has per-point LiDAR ground truth (none of %s exists; only the synthetic world "
+                        "writes it): the metrics file is empty", ", ".join(str(g) for g in looked))
         (tmp_reports / "confusion.json").write_text(json.dumps(tables, indent=2) + "\n")
         (tmp_reports / "confusion.txt").write_text("\n\n".join(text) + "\n")
     clean = {k: (None if isinstance(v, float) and np.isnan(v) else v) for k, v in sorted(metrics.items())}
