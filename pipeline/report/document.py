@@ -33,6 +33,14 @@ def fmt(v: float | None, digits: int = 3) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
 
+def table_markdown(t: Table) -> str:
+    """One table as Markdown (header, alignment row, rows; numbers right-aligned)."""
+    lines = ["| " + " | ".join(t.header) + " |",
+             "|" + "|".join("---" if i < t.align_right_from else "---:" for i in range(len(t.header))) + "|"]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in t.rows]
+    return "\n".join(lines) + "\n"
+
+
 def to_markdown(title: str, intro: str, sections: list[Section], base: Path) -> str:
     lines = [f"# {title}", "", intro, ""]
     for s in sections:
@@ -40,10 +48,7 @@ def to_markdown(title: str, intro: str, sections: list[Section], base: Path) -> 
         if s.text:
             lines += [s.text, ""]
         for t in s.tables:
-            lines.append("| " + " | ".join(t.header) + " |")
-            lines.append("|" + "|".join("---" if i < t.align_right_from else "---:" for i in range(len(t.header))) + "|")
-            lines += ["| " + " | ".join(r) + " |" for r in t.rows]
-            lines.append("")
+            lines += [table_markdown(t)]
         for cap, path in s.images:
             lines += [f"![{cap}]({os.path.relpath(path, base)})", "", f"*{cap}*", ""]
     return "\n".join(lines).rstrip() + "\n"
