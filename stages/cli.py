@@ -43,6 +43,7 @@ STAGES: list[tuple[str, str]] = [
     ("evaluate_localization", "evaluate_localization"),
     ("report", "report"),
     ("report_readme", "report_readme"),
+    ("report_ablation", "report_ablation"),  # after `dvc exp run` experiments; never run by dvc
 ]
 
 for _name, _module in STAGES:
