@@ -74,6 +74,7 @@ def project(tiny_world, tmp_path_factory) -> Path:
     train, test = seqs
     p["data"].update(raw_dir="data/raw", work_dir="data/work", sequences=seqs, train=[train], val=[], test=[test])
     p["label_lidar"]["segmenter"] = "labels"
+    p["compute"] = {"workers": 1}  # the two sequences run side by side instead
     p["label_lidar"]["labels"].update(folder="data/raw/{sequence}/predictions", format="semantickitti")
     p["train"].update(epochs=1, steps_per_epoch=2, batch_size=2, val_scans=1, width=4, warmup_steps=0, threads=1)
     p["segment_radar"].update(threads=1)

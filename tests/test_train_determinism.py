@@ -35,6 +35,7 @@ def project(tiny_world, tmp_path_factory) -> Path:
                      val=[], test=[])
     p["train"].update(epochs=2, steps_per_epoch=2, batch_size=4, val_scans=1, width=4, warmup_steps=1, threads=1)
     p["refine_labels"]["enabled"] = False  # any labels do here
+    p["compute"] = {"workers": 1}
     params = d / "params.yaml"
     params.write_text(yaml.safe_dump(p))
     for stage in (segment_ground, label_lidar, refine_labels):
