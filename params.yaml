@@ -151,23 +151,24 @@ segment_ground:
 
 label_lidar:
   segmenter: simulated       # geometric | labels | torchscript | simulated (synthetic world only)
-  geometric:                 # shape features, no weights; thresholds chosen on data.val by
-                             # `python bench/tune_geometric.py` (figures: see the lead's note of the full run)
+  geometric:                 # shape features, no weights; thresholds chosen on data.val (every 6th scan, 164) by
+                             # `python bench/tune_geometric.py --every 6`, one coordinate round: mean IoU of vehicle,
+                             # vegetation, building 0.259 -> 0.421 (0.355/0.041/0.379 -> 0.419/0.173/0.670)
     voxel_m: 0.25            # feature voxel size
-    feature_radius_m: 0.75   # neighbourhood radius of the shape features
+    feature_radius_m: 2.0    # neighbourhood radius of the shape features (val: 0.75 0.304, 1.5 0.419, 2.0 0.421, 2.25 0.414)
     cluster_voxel_m: 1.0     # voxel centroids closer than this join one cluster
     ref_range_m: 10.0        # beyond this range the cluster radius grows in proportion to range
     feature_ref_range_m: 20.0  # beyond this range the feature radius grows in proportion to range
-    min_cluster_points: 15   # smaller clusters are noise (other-object)
+    min_cluster_points: 1    # smaller clusters are noise (other-object) (val: 15 0.259, 5 0.288, 1 0.297; 1 is the bound)
     vehicle_length_m: [2.5, 13.0]  # vehicle footprint long side range
     vehicle_width_m: [0.0, 3.2]    # footprint short side range (0: a car seen from one side is a line)
     vehicle_height_m: [1.0, 4.2]   # vehicle top above ground range
     planar_thr: 0.5          # planarity (s2-s3)/s1 above this is a surface
-    scatter_thr: 0.25        # scatter s3/s1 above this is vegetation
-    building_min_height_m: 2.5  # vertical surfaces under a column taller than this are buildings, else fences
-    pole_max_width_m: 0.8    # tall clusters with a narrower footprint are poles
-    low_height_m: 0.25       # points lower than this above the ground are other-object (curbs, remnants)
-    sparse_max_neighbours: 6 # high voxels with at most this many neighbour voxels and no surface are vegetation
+    scatter_thr: 0.35        # scatter s3/s1 above this is vegetation (val: flat, 0.258-0.259 over 0.15-0.4)
+    building_min_height_m: 2.0  # vertical surfaces under a column taller than this are buildings, else fences
+    pole_max_width_m: 0.2    # tall clusters with a narrower footprint are poles (val: flat, 0.296-0.298)
+    low_height_m: 0.1        # points lower than this above the ground are other-object (val: 0.25 0.298, 0.1 0.303)
+    sparse_max_neighbours: 12  # high voxels with at most this many neighbour voxels and no surface are vegetation
   labels:                    # per-scan label files from a model run elsewhere
     folder: data/raw/{sequence}/predictions  # {sequence} becomes the sequence folder name
     format: semantickitti    # semantickitti (<t_us>.label, uint32) | nuscenes (<t_us>.bin, uint8)
