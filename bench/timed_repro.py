@@ -10,6 +10,8 @@ real data: the drives have three lengths (380, 820, 1250 m), which shows whether
 Writes ``results/stage_times.md`` (the table, with the command, machine and date) and, with ``--readme``,
 copies it into README.md between ``<!-- stage-times:start -->`` and ``<!-- stage-times:end -->``.
 Run: python bench/timed_repro.py [--readme] [dvc repro args...]
+     python bench/timed_repro.py [--readme] --from-log LOG... (the table of saved runs' output; the total is
+     then the sum of the stages' own wall times)
 """
 
 from __future__ import annotations
@@ -78,7 +80,31 @@ def table(stages: list[dict], total_s: float, raw_dir: Path, cmd: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def _write(text: str) -> None:
+    (ROOT / "results").mkdir(exist_ok=True)
+    (ROOT / "results" / "stage_times.md").write_text(text)
+    print(text)
+    if "--readme" in sys.argv:
+        readme = ROOT / "README.md"
+        s = readme.read_text()
+        a, b = s.index(MARK[0]) + len(MARK[0]), s.index(MARK[1])
+        readme.write_text(s[:a] + "\n" + text + s[b:])
+
+
+def _raw_dir() -> Path:
+    import yaml
+
+    return ROOT / yaml.safe_load((ROOT / "params.yaml").read_text())["data"]["raw_dir"]
+
+
 def main() -> None:
+    if "--from-log" in sys.argv:  # the table of earlier runs' echoed output (several logs: one run in parts)
+        logs = [Path(a) for a in sys.argv[sys.argv.index("--from-log") + 1:] if not a.startswith("--")]
+        lines = [(0.0, ln) for f in logs for ln in f.read_text(errors="replace").replace("\r", "\n").splitlines()]
+        stages = parse(lines)
+        total = sum(s.get("wall_s", 0.0) for s in stages)
+        _write(table(stages, total, _raw_dir(), "dvc repro (in parts: " + ", ".join(f.name for f in logs) + ")"))
+        return
     args = [a for a in sys.argv[1:] if a != "--readme"]
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
     cmd = ["dvc", "repro", *args]
@@ -94,18 +120,7 @@ def main() -> None:
     total = time.perf_counter() - t0
     if rc != 0:
         sys.exit(f"{' '.join(cmd)} failed (exit {rc}); no table written")
-    import yaml
-
-    raw_dir = ROOT / yaml.safe_load((ROOT / "params.yaml").read_text())["data"]["raw_dir"]
-    text = table(parse(lines), total, raw_dir, " ".join(cmd))
-    (ROOT / "results").mkdir(exist_ok=True)
-    (ROOT / "results" / "stage_times.md").write_text(text)
-    print(text)
-    if "--readme" in sys.argv:
-        readme = ROOT / "README.md"
-        s = readme.read_text()
-        a, b = s.index(MARK[0]) + len(MARK[0]), s.index(MARK[1])
-        readme.write_text(s[:a] + "\n" + text + s[b:])
+    _write(table(parse(lines), total, _raw_dir(), " ".join(cmd)))
 
 
 if __name__ == "__main__":
