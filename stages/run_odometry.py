@@ -62,6 +62,7 @@ def cfear_config(p):  # p: pipeline.config.OdometryParams
         saturated_scan_fraction=p.saturated_scan_fraction,
         gap_factor=p.gap_factor,
         min_surfels=p.min_surfels,
+        gyro_prior=p.gyro_prior,
         registration=reg,
     )
 

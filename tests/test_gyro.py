@@ -85,3 +85,71 @@ def test_bias_prior_shrinks_a_noisy_start_towards_zero():
     # a large prior (a MEMS gyro's bias) leaves the mean nearly as it is
     assert estimate_bias(imu, rate, bias_prior_rps=0.002) == pytest.approx(plain, rel=1e-3)
     assert estimate_bias(imu, rate, bias_prior_rps=0.0) == 0.0
+
+
+@pytest.fixture(scope="module")
+def still_then_drive():
+    """A synthetic drive that stands still 2 s, then drives and turns; the IMU (applanix frame, z up) has
+    a yaw bias of 0.003 rad/s and white noise."""
+    from pipeline.odometry.synthetic import Trajectory, random_city, render_scan
+
+    rng = np.random.default_rng(5)
+    traj = Trajectory.from_profile(T0, 9, [(2, 0.0, 0.0), (3, 8.0, 0.0), (4, 8.0, 0.12)])
+    walls = random_city(rng, traj, n_boxes=70, extent_m=40)
+    t_scan = T0 + 125_000 + np.arange(34) * 250_000
+    scans = [render_scan(walls, traj, int(t), rng, bins=900) for t in t_scan]
+    t_imu = np.arange(T0, T0 + 9_000_000, 10_000, dtype=np.int64)
+    p = traj.pose(t_imu)
+    yaw_rate_radar = np.gradient(np.unwrap(p[:, 2]), 0.01)
+    speed = np.hypot(*np.gradient(p[:, :2], 0.01, axis=0).T)
+    w_app = -yaw_rate_radar + 0.003 + rng.normal(0, 0.001, len(t_imu))  # radar z down, applanix z up
+    acc = np.stack([speed * yaw_rate_radar, np.gradient(speed, 0.01), np.full_like(speed, 9.81)], 1)
+    imu = ImuTable(t_imu, np.stack([np.zeros_like(w_app), np.zeros_like(w_app), w_app], 1),
+                   acc + rng.normal(0, 0.02, acc.shape))
+    return traj, scans, t_scan, imu
+
+
+def _final_yaw_error(traj, t_scan, T) -> float:
+    from pipeline.odometry import se2
+
+    gt = traj.pose(t_scan)
+    return abs(se2.wrap(se2.from_matrix(T[-1])[2] - (gt[-1, 2] - gt[0, 2])))
+
+
+def test_a_biased_registration_moves_neither_the_bias_nor_the_gyro_heading(still_then_drive, monkeypatch):
+    """The gyro bias comes from the IMU's stationary start alone: a registration that adds 0.004 rad of yaw
+    to every scan on purpose changes neither the bias estimate nor the priors nor the gyro-only heading the
+    odometry tracks, and with the prior on the heading itself (gyro_prior=heading) the yaw stays bounded
+    by the gyro while the per-scan prior lets the registration's error pile up."""
+    import pipeline.odometry.cfear as cfear
+    from pipeline.odometry.cfear import CfearConfig, CfearOdometry
+    from pipeline.odometry.registration import RegistrationConfig
+
+    traj, scans, t_scan, imu = still_then_drive
+    rate = radar_yaw_rate(imu, T_RADAR_LIDAR, T_APPLANIX_LIDAR)
+    bias_before = estimate_bias(imu, rate)
+    assert bias_before == pytest.approx(-0.003, abs=2e-4)  # radar z down
+    priors = gyro_priors(imu, T_RADAR_LIDAR, T_APPLANIX_LIDAR, t_scan)
+    priors_before = priors.copy()
+
+    true_register = cfear.register
+
+    def biased_register(*a, **kw):
+        res = true_register(*a, **kw)
+        res.pose[2] += 0.004  # a registration that turns left on every scan
+        return res
+
+    monkeypatch.setattr(cfear, "register", biased_register)
+    errors = {}
+    for mode in ("scan", "heading"):
+        cfg = CfearConfig(gyro_prior=mode, registration=RegistrationConfig(prior_sigma_rad=0.0005))
+        odo = CfearOdometry(cfg)
+        T = np.stack([odo.step(s, float(priors[i]) if i else None) for i, s in enumerate(scans)])
+        errors[mode] = _final_yaw_error(traj, t_scan, T)
+        # the gyro-only heading is the sum of the priors: nothing of the registration leaks into it
+        assert odo.gyro_heading == pytest.approx(float(np.sum(priors[1:])), abs=1e-12)
+    np.testing.assert_array_equal(priors, priors_before)
+    assert estimate_bias(imu, rate) == bias_before
+    np.testing.assert_array_equal(gyro_priors(imu, T_RADAR_LIDAR, T_APPLANIX_LIDAR, t_scan), priors_before)
+    assert errors["heading"] < 0.01  # one scan's 0.004 rad, not 33 of them
+    assert errors["scan"] > 3 * errors["heading"]

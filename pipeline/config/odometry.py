@@ -49,6 +49,10 @@ class OdometryParams(Section):
     max_rounds: int = Field(8, ge=1)
     iterations_per_round: int = Field(4, ge=1)
     gyro_sigma_rad: float = Field(0.005, gt=0)
+    gyro_prior: Literal["scan", "window", "heading"] = Field(
+        "scan", description="what the gyro prior of std gyro_sigma_rad constrains: the heading increment per scan, "
+        "the increment since the oldest keyframe, or the heading itself (the gyro integrated alone since the first "
+        "scan); pipeline/odometry/cfear.py")
     gyro_bias_from_start: bool = True
     gyro_min_still_s: float = Field(1.0, gt=0)
     gyro_bias_prior_rps: float | None = Field(

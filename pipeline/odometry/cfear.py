@@ -3,7 +3,15 @@
 ``CfearOdometry(cfg).step(scan, prior=None)`` returns ``T_world_radar`` (4x4) of each scan at its
 file-name time, where the world is the radar frame of the first scan (z down, planar motion).
 ``prior`` is the rotation (rad, about the radar z axis) from the previous scan to this one, e.g.
-the integrated gyro; it is the initial guess of theta and a prior in the registration.
+the integrated gyro; it is the initial guess of theta and a prior in the registration. What the
+prior (of std ``registration.prior_sigma_rad``) constrains is ``gyro_prior``:
+
+- ``scan``: the heading increment from the previous (registered) scan. The registration's own yaw
+  errors add up scan after scan; the prior only damps each step.
+- ``window``: the heading increment since the oldest keyframe of the window (the gyro rotation
+  integrated from that keyframe's scan to this one).
+- ``heading``: the heading itself, the gyro integrated alone since the first scan: yaw is bounded by
+  the gyro's own drift (bias residual and scale error), not by the registration's.
 
 Scans that cannot be registered continue on the motion prior and are marked degraded in
 ``CfearOdometry.log``: no (or too few) returns above ``z_min``, a saturated scan, a failed or
@@ -48,6 +56,7 @@ class CfearConfig:
     saturated_scan_fraction: float = 0.5
     gap_factor: float = 1.5
     min_surfels: int = 10
+    gyro_prior: str = "scan"  # scan | window | heading: what the gyro prior constrains (module docstring)
     registration: RegistrationConfig = field(default_factory=RegistrationConfig)
 
 
@@ -97,6 +106,13 @@ class CfearOdometry:
         self.period_us: float | None = None
         self.registered_steps = 0
         self._first: tuple[FilteredPoints, int] | None = None
+        # the gyro alone: heading integrated from the priors since the first scan (None after a scan
+        # without a prior: re-anchored on the odometry heading at the next prior), and its value at
+        # each keyframe's scan (kept in step with self.keyframes)
+        self.gyro_heading: float | None = 0.0
+        self._kf_gyro: list[float | None] = []
+        if self.cfg.gyro_prior not in ("scan", "window", "heading"):
+            raise ValueError(f"unknown gyro_prior {self.cfg.gyro_prior!r} (scan | window | heading)")
         self.log: list[StepInfo] = []
 
     # ------------------------------------------------------------------ helpers
@@ -176,6 +192,7 @@ class CfearOdometry:
             s = None if pts is None else self._surfels(pts, scan.t_us, np.zeros(3), info)
             if s is not None:
                 self.keyframes.append(make_keyframe(s, self.pose))
+                self._kf_gyro.append(self.gyro_heading)
                 self._first = (pts, int(scan.t_us))
             self.last_t_us = int(scan.t_us)
             self._finish(info)
@@ -192,12 +209,16 @@ class CfearOdometry:
         rel_pred = self.velocity * dt_s
         if prior is not None:
             rel_pred[2] = prior  # bias already removed from the IMU alone (pipeline.odometry.gyro)
+            base = self.pose[2] if self.gyro_heading is None else self.gyro_heading
+            self.gyro_heading = base + prior
+        else:
+            self.gyro_heading = None
         pose_pred = se2.compose(self.pose, rel_pred)
         pose, accepted, s = pose_pred, False, None
         if pts is not None and not self.keyframes:
             info.degraded, info.reason = True, "no keyframe to register against"
         elif pts is not None:
-            prior_theta = None if prior is None else float(pose_pred[2])
+            prior_theta = None if prior is None else self._prior_theta(float(pose_pred[2]))
             velocity = rel_pred / dt_s
             guess = pose_pred
             passes = cfg.compensation_passes if cfg.motion_compensation else 1
@@ -241,6 +262,17 @@ class CfearOdometry:
         self._finish(info)
         return se2.to_matrix(pose)
 
+    def _prior_theta(self, scan_theta: float) -> float:
+        """World heading the gyro prior pulls this scan towards (``cfg.gyro_prior``); ``scan_theta`` is the
+        previous heading plus the gyro increment (the ``scan`` mode, and the fallback of the others when
+        the gyro track was interrupted)."""
+        mode, g = self.cfg.gyro_prior, self.gyro_heading
+        if mode == "heading" and g is not None:
+            return g
+        if mode == "window" and g is not None and self._kf_gyro and self._kf_gyro[0] is not None:
+            return float(self.keyframes[0].pose[2]) + g - self._kf_gyro[0]
+        return scan_theta
+
     def _rebuild_first_keyframe(self, velocity: np.ndarray) -> None:
         """Re-compensate the first scan's keyframe (taken before any motion was known) with ``velocity``."""
         fp, ft = self._first
@@ -255,8 +287,10 @@ class CfearOdometry:
         rel = se2.between(last, pose)
         if np.hypot(rel[0], rel[1]) >= self.cfg.keyframe_dist_m or abs(rel[2]) >= np.deg2rad(self.cfg.keyframe_rot_deg):
             self.keyframes.append(make_keyframe(s.transformed(*pose), pose))
+            self._kf_gyro.append(self.gyro_heading)
             if len(self.keyframes) > self.cfg.keyframes:
                 self.keyframes.pop(0)
+                self._kf_gyro.pop(0)
 
     def _finish(self, info: StepInfo) -> None:
         if info.degraded:
