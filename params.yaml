@@ -327,7 +327,17 @@ odometry:                    # run_odometry: CFEAR-3 (Boreas defaults, SPEC §4)
   max_normal_angle_deg: 30.0 # associated normals must agree within this angle
   max_rounds: 8              # re-association rounds at most
   iterations_per_round: 4    # Levenberg-Marquardt iterations per round
-  gyro_sigma_rad: 0.005      # std of the gyro yaw prior (rad per scan)
+  gyro_prior: window         # what the gyro prior constrains (pipeline/odometry/cfear.py): scan = the heading increment
+                             # from the previous scan (the registration's yaw errors pile up), window = the increment
+                             # since the oldest keyframe, heading = the gyro's heading since the first scan
+  gyro_sigma_rad: 0.0003     # std of that prior (rad). Chosen on data.val (boreas-2024-06-08-15-30, 820 m rain) by
+                             # `python bench/tune_gyro.py --rounds 2`, then `--only gyro_sigma_rad --grid
+                             # gyro_sigma_rad=0.00002,0.0001,0.0003`: imu variant drift % / final yaw error deg:
+                             # scan 0.005 (the old setting) 0.307 / +0.99; window 0.005 0.239 / +0.32; heading 0.005
+                             # 0.238 / +0.10; window 0.002 0.220 / +0.15, 0.001 0.216 / +0.12, 0.0005 0.2158 / +0.11,
+                             # 0.0003 0.2154 / +0.10, 0.0001 and 2e-5 0.2154 / +0.10 (a plateau below 3e-4: the
+                             # tactical gyro fixes the yaw; any mode gives it there, scan 1e-4 0.2155 / +0.10).
+                             # cfear3 (no gyro) on val: 0.392 % / +1.44 deg
   gyro_bias_from_start: true # estimate the gyro bias over a stationary start (else 0)
   gyro_min_still_s: 1.0      # a stationary start must last this long to give a bias
   gyro_bias_prior_rps: 1.5e-5  # std of the gyro's yaw bias, from its grade (Applanix POS LV: a few deg/h =

@@ -118,10 +118,20 @@ def test_tune_mask_threshold_runs_on_the_val_split(val_project, capsys):
     assert best == 0.9
 
 
+def test_tune_gyro_runs_on_the_val_split(val_project, capsys):
+    best = _script("tune_gyro").main(["--params", str(val_project / "params.yaml"), "--only", "gyro_sigma_rad",
+                                      "--grid", "gyro_sigma_rad=0.001", "--max-extend", "0"])
+    out = capsys.readouterr().out
+    assert re.search(r"validation split \['[^']+'\]: \d+ scans", out), out
+    assert "cfear3 (no gyro, reference)" in out and re.search(r"final yaw [+-]\d+\.\d{3} deg", out), out
+    assert len(_grids(out)) == 1 and "chosen: odometry.gyro_sigma_rad=0.001" in out, out
+    assert best["gyro_sigma_rad"] == 0.001
+
+
 def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
     p = yaml.safe_load((val_project / "params.yaml").read_text())
     p["data"]["val"] = []
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(p))
-    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold"):
+    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro"):
         with pytest.raises(SystemExit, match="data.val is empty"):
             _script(name).main(["--params", str(tmp_path / "p.yaml")])
