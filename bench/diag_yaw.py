@@ -13,9 +13,9 @@ LABEL=RAW_DIR``. Settings:
   ``+ beta * v_r`` along the ray (``v_r`` the radar's velocity along it, from the motion estimate;
   ``beta`` = simulate.radar.doppler_beta_s), before motion compensation.
 - ``mirrored``: every scan mirrored left/right (azimuth a -> -a, each azimuth's time kept), scored
-  against the mirrored ground truth. An error the scene causes (its left/right asymmetry, through
-  the registration or the Doppler shift) flips sign; one the sweep's direction causes (motion
-  compensation, azimuth timing) keeps its sign.
+  against the mirrored ground truth: the exact mirror image of the drive (scene, lane side and sweep
+  direction mirrored together). An error that follows the data flips sign; a handedness of the
+  odometry code itself (a sign slip favouring one turning direction) would keep it.
 
 Prints a table per drive and setting (final yaw error, yaw error per 100 m on straight driving,
 correlations of the per-metre yaw error with speed and balance) and saves the figure
@@ -41,8 +41,8 @@ SETTINGS = ("baseline", "no_compensation", "doppler", "mirrored")
 
 
 def mirror_scan(scan):
-    """The scan mirrored about its x axis: azimuth a -> -a (encoder negated), each row's time and power kept,
-    so the mirrored world is swept in the opposite direction."""
+    """The scan mirrored about its x axis: azimuth a -> -a (encoder negated), each row's time and power kept
+    (the mirror image of the measurement, the sweep's direction mirrored with it)."""
     from pipeline.io.radar_png import ENCODER_SIZE
 
     enc = (ENCODER_SIZE - np.asarray(scan.encoder, np.int64)) % ENCODER_SIZE

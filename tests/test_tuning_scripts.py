@@ -124,8 +124,9 @@ def test_tune_gyro_runs_on_the_val_split(val_project, capsys):
     out = capsys.readouterr().out
     assert re.search(r"validation split \['[^']+'\]: \d+ scans", out), out
     assert "cfear3 (no gyro, reference)" in out and re.search(r"final yaw [+-]\d+\.\d{3} deg", out), out
-    assert len(_grids(out)) == 1 and "chosen: odometry.gyro_sigma_rad=0.001" in out, out
-    assert best["gyro_sigma_rad"] == 0.001
+    incumbent = yaml.safe_load((val_project / "params.yaml").read_text())["odometry"]["gyro_sigma_rad"]
+    assert len(_grids(out)) == 1 and f"chosen: odometry.gyro_sigma_rad={best['gyro_sigma_rad']}" in out, out
+    assert best["gyro_sigma_rad"] in (0.001, incumbent)  # the grid and the params' value, which is tried first
 
 
 def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
