@@ -41,6 +41,10 @@ def project(tmp_path_factory):
     params["data"].update(raw_dir=str(root / "raw"), work_dir=str(root / "work"), sequences=[SEQ], train=[], val=[],
                           test=[SEQ])
     params["odometry"]["out_dir"] = str(root / "odometry")
+    # write_sequence's gyro is MEMS-class (bias 0.003 rad/s, noise 0.002 rad/s per sample), not params.yaml's
+    # tactical grade: its 2 s stationary start gives the bias by the plain mean (the tactical prior would shrink
+    # it to ~0 and leave 2.4 deg of gyro drift for the tight gyro prior to follow)
+    params["odometry"]["gyro_bias_prior_rps"] = None
     params["evaluate_odometry"].update(
         variants=VARIANTS,
         metrics_path=str(root / "metrics" / "odometry.json"),
