@@ -337,7 +337,8 @@ odometry:                    # run_odometry: CFEAR-3 (Boreas defaults, SPEC §4)
                              # 0.238 / +0.10; window 0.002 0.220 / +0.15, 0.001 0.216 / +0.12, 0.0005 0.2158 / +0.11,
                              # 0.0003 0.2154 / +0.10, 0.0001 and 2e-5 0.2154 / +0.10 (a plateau below 3e-4: the
                              # tactical gyro fixes the yaw; any mode gives it there, scan 1e-4 0.2155 / +0.10).
-                             # cfear3 (no gyro) on val: 0.392 % / +1.44 deg
+                             # cfear3 (no gyro) on val: 0.392 % / +1.44 deg. Tuned for this tactical gyro: a gyro
+                             # whose bias is not removed (MEMS, ~0.002 rad/s) needs it chosen again (docs/odometry.md)
   gyro_bias_from_start: true # estimate the gyro bias over a stationary start (else 0)
   gyro_min_still_s: 1.0      # a stationary start must last this long to give a bias
   gyro_bias_prior_rps: 1.5e-5  # std of the gyro's yaw bias, from its grade (Applanix POS LV: a few deg/h =
