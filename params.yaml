@@ -330,9 +330,10 @@ segment_radar:
   threads: 0                 # torch threads; 0 = all cores
   compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
-  mask_threshold: 0.9        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
-                             # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu`
-                             # (drift of only_building_imu; figures: see the lead's note of the full run)
+  mask_threshold: 0.5        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
+                             # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu` with the
+                             # model of this commit: drift of only_building_imu 0.3 0.1916, 0.5 0.1890, 0.7 0.1981,
+                             # 0.9 0.2088 %
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]
     vehicle_removed: [vegetation, building]

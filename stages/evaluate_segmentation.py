@@ -19,6 +19,51 @@ from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
 log = logging.getLogger(__name__)
 
 
+_W: dict = {}  # one worker's inputs (pipeline.parallel.map_scans)
+
+
+def _init(params_path: str, sequence: str) -> None:
+    import numpy as np
+
+    from pipeline.errors import DataFormatError
+    from pipeline.radarseg.data import open_bev
+    from pipeline.store import open_store
+
+    params = load_params(params_path)
+    bev = open_bev(params.data.store("bev", sequence))
+    seg_path = params.data.store("radar_seg", sequence)
+    seg = open_store(seg_path)
+    if not np.array_equal(np.asarray(seg["t_us"][:]), bev.t_us):
+        raise DataFormatError(seg_path, f"scan times differ from {bev.path} (rerun segment_radar)")
+    if tuple(seg["prob"].shape) != tuple(bev.group["labels"].shape):
+        raise DataFormatError(seg_path, f"prob shape {seg['prob'].shape} differs from the labels' "
+                              f"{bev.group['labels'].shape} in {bev.path}")
+    _W.update(bev=bev, prob=seg["prob"], t_us=bev.t_us, thr=params.segment_radar.threshold,
+              gt_dir=Path(params.data.raw_dir) / sequence / "groundtruth" / "radar")
+
+
+def _one(i: int):
+    """The IoU counts of scan i (a SequenceEvaluation of one scan)."""
+    import numpy as np
+    from PIL import Image
+
+    from pipeline.errors import DataFormatError
+    from pipeline.radarseg.evaluate import SequenceEvaluation
+
+    w = _W
+    power, labels, mask = w["bev"].read(i)
+    prob = np.asarray(w["prob"][i])
+    gt = None
+    gt_file = w["gt_dir"] / f"{int(w['t_us'][i])}.png"
+    if gt_file.exists():
+        gt = np.asarray(Image.open(gt_file))
+        if gt.shape[0] != power.shape[0]:
+            raise DataFormatError(gt_file, f"ground truth {gt.shape} does not match the radar's azimuths")
+    ev = SequenceEvaluation()
+    ev.add(prob, labels, mask, w["bev"].grid, w["thr"], gt)
+    return ev
+
+
 @cli_errors
 def main(
     params_path: Annotated[Path, typer.Option("--params", help="params file")] = DEFAULT_PARAMS,
@@ -35,10 +80,9 @@ def main(
     from PIL import Image
 
     from pipeline.atomic import atomic_path, write_text_atomic
-    from pipeline.errors import DataFormatError, RadsegError
-    from pipeline.radarseg.data import open_bev
+    from pipeline.errors import RadsegError
+    from pipeline.parallel import map_scans
     from pipeline.radarseg.evaluate import SequenceEvaluation, overlay
-    from pipeline.store import open_store
 
     params = load_params(params_path)
     cfg = params.evaluate_segmentation
@@ -54,36 +98,17 @@ def main(
     clear, weather = SequenceEvaluation(), SequenceEvaluation()
     pictures: dict[str, np.ndarray] = {}
     for s in params.data.test:
-        bev = open_bev(params.data.store("bev", s))
-        seg_path = params.data.store("radar_seg", s)
-        seg = open_store(seg_path)
-        if not np.array_equal(np.asarray(seg["t_us"][:]), bev.t_us):
-            raise DataFormatError(seg_path, f"scan times differ from {bev.path} (rerun segment_radar)")
-        if tuple(seg["prob"].shape) != tuple(bev.group["labels"].shape):
-            raise DataFormatError(
-                seg_path,
-                f"prob shape {seg['prob'].shape} differs from the labels' "
-                f"{bev.group['labels'].shape} in {bev.path}",
-            )
-        gt_dir = Path(params.data.raw_dir) / s / "groundtruth" / "radar"
+        _init(str(params_path), s)  # checks the inputs here, before any worker starts
+        bev = _W["bev"]
         ev = SequenceEvaluation()
-        picks = set(
-            np.linspace(0, len(bev) - 1, min(cfg.overlay_scans, len(bev))).round().astype(int).tolist()
-        )
-        for i, t in enumerate(bev.t_us):
+        for one in map_scans(_init, (str(params_path), s), _one, len(bev), params.compute.resolved(),
+                             f"evaluate_segmentation {s}"):
+            ev.merge(one)
+        picks = set(np.linspace(0, len(bev) - 1, min(cfg.overlay_scans, len(bev))).round().astype(int).tolist())
+        for i in sorted(picks) if cfg.overlay_scans else []:
             power, labels, mask = bev.read(i)
-            prob = np.asarray(seg["prob"][i])
-            gt = None
-            gt_file = gt_dir / f"{int(t)}.png"
-            if gt_file.exists():
-                gt = np.asarray(Image.open(gt_file))
-                if gt.shape[0] != power.shape[0]:
-                    raise DataFormatError(
-                        gt_file, f"ground truth {gt.shape} does not match the radar's azimuths"
-                    )
-            ev.add(prob, labels, mask, bev.grid, thr, gt)
-            if cfg.overlay_scans and i in picks:
-                pictures[f"{s}_{int(t)}.png"] = overlay(power, prob >= thr * 255, labels, mask)
+            prob = np.asarray(_W["prob"][i])
+            pictures[f"{s}_{int(bev.t_us[i])}.png"] = overlay(power, prob >= thr * 255, labels, mask)
         per_seq.update(ev.metrics(f"{s}/"))
         (weather if s in cfg.weather_sequences else clear).merge(ev)
     overall = clear.metrics("")
