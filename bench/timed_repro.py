@@ -10,8 +10,8 @@ real data: the drives have three lengths (380, 820, 1250 m), which shows whether
 Writes ``results/stage_times.md`` (the table, with the command, machine and date) and, with ``--readme``,
 copies it into README.md between ``<!-- stage-times:start -->`` and ``<!-- stage-times:end -->``.
 Run: python bench/timed_repro.py [--readme] [dvc repro args...]
-     python bench/timed_repro.py [--readme] --from-log LOG... (the table of saved runs' output; the total is
-     then the sum of the stages' own wall times)
+     python bench/timed_repro.py [--readme] --from-log LOG... (the table of saved runs' output; a stage in several
+     logs counts once, its last run; the total is then the sum of the stages' own wall times)
 """
 
 from __future__ import annotations
@@ -101,7 +101,8 @@ def main() -> None:
     if "--from-log" in sys.argv:  # the table of earlier runs' echoed output (several logs: one run in parts)
         logs = [Path(a) for a in sys.argv[sys.argv.index("--from-log") + 1:] if not a.startswith("--")]
         lines = [(0.0, ln) for f in logs for ln in f.read_text(errors="replace").replace("\r", "\n").splitlines()]
-        stages = parse(lines)
+        last = {s["stage"]: s for s in parse(lines)}  # a stage run again in a later log: its last run counts
+        stages = list(last.values())
         total = sum(s.get("wall_s", 0.0) for s in stages)
         _write(table(stages, total, _raw_dir(), "dvc repro (in parts: " + ", ".join(f.name for f in logs) + ")"))
         return
