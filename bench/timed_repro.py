@@ -104,7 +104,10 @@ def main() -> None:
         last = {s["stage"]: s for s in parse(lines)}  # a stage run again in a later log: its last run counts
         stages = list(last.values())
         total = sum(s.get("wall_s", 0.0) for s in stages)
-        _write(table(stages, total, _raw_dir(), "dvc repro (in parts: " + ", ".join(f.name for f in logs) + ")"))
+        ran = {s["stage"].split("@")[0] for s in stages}
+        skipped = [n for n in ("simulate", "build_map") if n not in ran]
+        note = f"; not run (cached): {', '.join(skipped)}" if skipped else ""
+        _write(table(stages, total, _raw_dir(), f"dvc repro, in {len(logs)} runs{note}"))
         return
     args = [a for a in sys.argv[1:] if a != "--readme"]
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
