@@ -127,3 +127,64 @@ def test_report_names_a_broken_metrics_file(tmp_path, monkeypatch):
     assert res.exit_code == 2
     assert "odometry.json" in res.output and "not valid JSON" in res.output
     assert not (tmp_path / "results" / "report.md").exists()
+
+
+def test_dvc_exp_show_carries_the_headline_metrics_of_an_experiment(tmp_path, monkeypatch):
+    """In a small DVC repository whose last stage is radseg's report stage (declared as in dvc.yaml: the
+    headline file the only metric), an experiment that changes an upstream figure shows up in
+    `dvc exp show --json` with the nested headline keys, beside the baseline's."""
+    import shutil
+    import subprocess
+    import sys
+
+    pf = _project(tmp_path)
+    params = yaml.safe_load(pf.read_text())
+    for sec, key, rel in (("evaluate_labels", "metrics", "m/labels.json"),
+                          ("evaluate_odometry", "metrics_path", "m/odometry.json"),
+                          ("evaluate_localization", "metrics_path", "m/localization.json")):
+        params[sec][key] = rel   # paths inside the repository, as in the real dvc.yaml
+    params["evaluate_odometry"]["report_dir"] = "odo"
+    params["evaluate_localization"]["report_dir"] = "loc"
+    params["report"].update(metrics="results/metrics.json", markdown="results/report.md",
+                            html="reports/report.html", segmentation_dir="seg")
+    pf.write_text(yaml.safe_dump(params))
+    shutil.move(tmp_path / "m" / "localization.json", tmp_path / "m" / "loc_upstream.json")
+    (tmp_path / "fake.yaml").write_text("err: 3.6\n")
+    py = sys.executable
+    make_loc = ("import json, yaml; d = json.load(open('m/loc_upstream.json')); "
+                "d['semantic_odometry/mean/mean_error_m'] = yaml.safe_load(open('fake.yaml'))['err']; "
+                "json.dump(d, open('m/localization.json', 'w'))")
+    report = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["report"]
+    dvc_yaml = {"stages": {
+        "localization": {"cmd": f"{py} -c \"{make_loc}\"", "deps": ["m/loc_upstream.json"],
+                         "params": [{"fake.yaml": ["err"]}], "outs": [{"m/localization.json": {"cache": False}}]},
+        "report": {"cmd": f"{py} -m stages.report --params params.yaml",
+                   "deps": ["m/labels.json", "m/odometry.json", "m/localization.json", "data/metrics/segmentation.json"],
+                   "params": ["report"], "metrics": [{"results/metrics.json": {"cache": False}}],
+                   "outs": [{"results/report.md": {"cache": False}}, {"reports/report.html": {"cache": False}}]}}}
+    assert list(report["metrics"][0]) == ["${report.metrics}"]   # the real stage declares the same metric
+    (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(dvc_yaml))
+    dvc = str(Path(py).with_name("dvc"))
+    env = {"PATH": str(Path(py).parent) + ":/usr/bin:/bin", "HOME": str(tmp_path), "DVC_NO_ANALYTICS": "1",
+           "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
+
+    def sh(*cmd):
+        r = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert r.returncode == 0, (cmd, r.stdout, r.stderr)
+        return r.stdout
+
+    sh("git", "init", "-q")
+    sh(dvc, "init", "-q")
+    sh(dvc, "config", "core.analytics", "false")
+    sh(dvc, "repro", "-q")
+    sh("git", "add", "-A")
+    sh("git", "commit", "-qm", "baseline")
+    sh(dvc, "exp", "run", "-q", "-n", "better-map", "-S", "fake.yaml:err=2.5")
+    show = json.loads(sh(dvc, "exp", "show", "--json"))
+    base = next(e for e in show if e["rev"] != "workspace")   # the committed baseline and its experiments
+    exp = base["experiments"][0]["revs"][0]
+    assert exp["name"] == "better-map"
+    heads = [r["data"]["metrics"]["results/metrics.json"]["data"] for r in (base, exp)]
+    assert [h["localization"]["semantic_odometry"]["mean_error_m"] for h in heads] == [3.6, 2.5]
+    assert [h["localization"]["hong"]["mean_error_m"] for h in heads] == [4.5, 4.5]
+    assert set(heads[1]) == {"labels", "segmentation", "odometry", "localization"}
