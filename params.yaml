@@ -259,21 +259,23 @@ label_lidar:
       manmade: building
       vegetation: vegetation
 
-refine_labels:               # Algorithm 1; thresholds chosen on data.val by `python bench/tune_refine.py --rounds 2 --every 3`
-                             # (coordinate search, vegetation + building IoU of the refined labels, a setting lowering
-                             # vehicle IoU excluded): raw 0.317 / 0.766 (veg / bld) -> 0.662 / 0.947 on the val drive
+refine_labels:               # Algorithm 1; thresholds chosen on data.val by `python bench/tune_refine.py --rounds 1 --every 6`
+                             # (coordinate search over the labels of the simulated segmenter of this commit; score:
+                             # vegetation + building IoU of the refined labels, a setting lowering vehicle IoU excluded):
+                             # 1.314 with the earlier thresholds -> 1.360; refined veh/veg/bld 0.847 / 0.511 / 0.849
   enabled: true              # false: raw labels pass through (the paper's "without refinement" ablation)
-  eps_m: 3.5                 # DBSCAN eps over vegetation points (val: 1.5 -> 1.597, 2.5 -> 1.603, 3.5 -> 1.609, 4.5 -> 1.608)
+  eps_m: 3.5                 # DBSCAN eps over vegetation points (val: 1.5 1.350, 2.5 1.354, 3.5 1.357, 4.5 1.353)
   min_samples: 5             # DBSCAN min_samples
-  min_cluster_points: 5      # vegetation clusters with fewer points get no box (val: 1 and 5 tie at 1.609, 10 -> 1.606)
-  aabb_margin_m: 0.0         # shrink each box by this much on every side (val: 0 -> 1.609, 0.2 -> 1.596)
+  min_cluster_points: 5      # vegetation clusters with fewer points get no box (val: 1 and 5 tie at 1.357, 30 1.354)
+  aabb_margin_m: 0.2         # shrink each box by this much on every side (val: 0 1.357, 0.2 1.360, 0.5 1.358)
   aabb_relabel: [noise, building]  # classes a vegetation box turns into vegetation (vehicles are kept)
-  radius_m: 3.0              # r: neighbourhood radius of the line/plane test (val: 1.6 -> 1.389, 2.5 -> 1.546, 3.0 -> 1.606,
-                             # 3.5 -> 1.580)
-  min_neighbours: 10         # n: the test runs when a neighbourhood has more points than this (val: 6 -> 1.606, 10 -> 1.609)
-  linear_ratio: 0.05         # linear if s2/s1 is below this (val: 0.01 / 0.05 / 0.1 tie at 1.609, 0.2 -> 1.587)
-  planar_ratio: 0.2          # planar if s3/s2 is below this (val: 0.1 -> 1.569, 0.2 -> 1.609, 0.3 -> 1.583)
-  scope: nonground           # points that take part: fov (non-ground inside the radar FOV) | nonground (val: 1.606 vs 1.413)
+  radius_m: 3.5              # r: neighbourhood radius of the line/plane test (val: 1.6 1.134, 3.0 1.314, 3.5 1.327,
+                             # 4.0 1.297)
+  min_neighbours: 4          # n: the test runs when a neighbourhood has more points than this (val: 2 1.341, 4 1.357,
+                             # 10 1.327)
+  linear_ratio: 0.1          # linear if s2/s1 is below this (val: 0.05 1.3567, 0.1 1.3573, 0.2 1.336)
+  planar_ratio: 0.2          # planar if s3/s2 is below this (val: 0.1 1.346, 0.2 1.357, 0.3 1.299)
+  scope: nonground           # points that take part: fov (non-ground inside the radar FOV) | nonground (val: 1.209 vs 1.314)
 
 evaluate_labels:
   groundtruth_dir: groundtruth/lidar  # per-scan truth relative to the sequence (sequences without it are skipped)
