@@ -40,3 +40,17 @@ def test_localization_stage_outs_are_the_variants():
     want = [f"${{localization.out_dir}}/{v}/${{item}}{ext}" for v in Params().localization.variants
             for ext in (".txt", ".tum", "")]
     assert sorted(do["outs"]) == sorted(want)
+
+
+def test_bytecode_caches_are_not_part_of_a_code_dependency():
+    """A process that imports pipeline/io writes pipeline/io/__pycache__/*.pyc (unless PYTHONDONTWRITEBYTECODE):
+    if DVC hashed those, a fresh `make repro` would record other hashes than the committed dvc.lock."""
+    from pathlib import Path
+
+    from dvc.repo import Repo
+
+    root = Path(__file__).resolve().parents[1]
+    repo = Repo(str(root))
+    for p in ("pipeline/io/__pycache__/boreas.cpython-311.pyc", "stages/__pycache__", "pipeline/x.pyc"):
+        assert repo.dvcignore.is_ignored(repo.fs, str(root / p)), p
+    assert not repo.dvcignore.is_ignored(repo.fs, str(root / "pipeline/io/boreas.py"))

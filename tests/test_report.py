@@ -165,8 +165,11 @@ def test_dvc_exp_show_carries_the_headline_metrics_of_an_experiment(tmp_path, mo
     assert list(report["metrics"][0]) == ["${report.metrics}"]   # the real stage declares the same metric
     (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(dvc_yaml))
     dvc = str(Path(py).with_name("dvc"))
-    env = {"PATH": str(Path(py).parent) + ":/usr/bin:/bin", "HOME": str(tmp_path), "DVC_NO_ANALYTICS": "1",
-           "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
+    import os
+
+    env = dict(os.environ, PATH=str(Path(py).parent) + os.pathsep + os.environ.get("PATH", ""), HOME=str(tmp_path),
+               DVC_NO_ANALYTICS="1", PYTHONDONTWRITEBYTECODE="1", GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t",
+               GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@t")
 
     def sh(*cmd):
         r = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
