@@ -19,10 +19,13 @@ from tqdm import tqdm
 
 def map_scans(init: Callable[..., None], init_args: Sequence[Any], one: Callable[[int], Any], n: int,
               workers: int, desc: str) -> list[Any]:
-    """``[one(0), ..., one(n - 1)]``, computed in ``workers`` processes after ``init(*init_args)`` in each."""
+    """``[one(0), ..., one(n - 1)]``, computed in ``workers`` processes after ``init(*init_args)`` in each.
+
+    The caller has run ``init(*init_args)`` in this process already (it needs the inputs' sizes, and
+    checks them before any worker starts), so one worker computes in this process without a second init.
+    """
     workers = max(1, min(int(workers), n))
     if workers == 1:
-        init(*init_args)
         return [one(i) for i in tqdm(range(n), desc=desc, unit="scan")]
     chunk = max(1, min(16, n // (4 * workers)))  # few enough round trips, small enough to balance the load
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=init,

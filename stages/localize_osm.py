@@ -65,13 +65,13 @@ def main(
         raise ConfigError(f"{params}: localization variant(s) {unknown} not defined (known: {sorted(p.definitions)})")
     if not names:
         raise ConfigError(f"{params}: localization.variants is empty: nothing to localize")
-    for name in names:  # every input is checked before the first variant writes
-        _inputs(cfg, sequence, name)
+    inputs = {name: _inputs(cfg, sequence, name) for name in names}  # all checked before the first variant writes
     workers = min(cfg.compute.resolved(), len(names))
     if workers <= 1:
         for name in names:
-            _localize_one(cfg, sequence, name)
+            _localize_one(cfg, sequence, name, inputs[name])
         return
+    del inputs  # each worker process opens its variant's inputs itself
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
@@ -111,7 +111,8 @@ def _inputs(cfg, sequence: str, variant: str):
     return seq, times, walls, T_odom, T0
 
 
-def _localize_one(cfg, sequence: str, variant: str) -> None:
+def _localize_one(cfg, sequence: str, variant: str, inputs=None) -> None:
+    """Localize with one variant; ``inputs`` is what ``_inputs`` returned for it (opened here when None)."""
     import time
 
     from pipeline.atomic import write_text_atomic
@@ -120,7 +121,7 @@ def _localize_one(cfg, sequence: str, variant: str) -> None:
 
     p = cfg.localization
     var = p.definitions[variant]
-    seq, times, walls, T_odom, T0 = _inputs(cfg, sequence, variant)
+    seq, times, walls, T_odom, T0 = inputs if inputs is not None else _inputs(cfg, sequence, variant)
     feats = feature_source(seq, var, p, Path(cfg.data.work_dir), sequence) if var.features != "none" else None
 
     t0 = time.perf_counter()
