@@ -106,8 +106,7 @@ stages:
       - evaluate_labels
     outs:
       - ${evaluate_labels.reports_dir}
-      - ${evaluate_labels.metrics}:       # per-sequence detail; the headline figures are in results/metrics.json
-          cache: false
+      - ${evaluate_labels.metrics}       # per-sequence detail; the headline figures are in results/metrics.json
 
   render_bev:
     foreach: ${data.sequences}
@@ -157,10 +156,8 @@ stages:
       - data/models/unet
       # the per-epoch checkpoints (data/models/unet_checkpoints) are deliberately not an output: a persistent
       # output turns DVC's run cache off, and switching back to earlier params would retrain
-      - data/live/train/plots:
-          cache: false
-      - data/live/train/metrics.json:    # final epoch's figures; the headline ones are in results/metrics.json
-          cache: false
+      - data/live/train/plots
+      - data/live/train/metrics.json    # final epoch's figures; the headline ones are in results/metrics.json
   segment_radar:
     foreach: ${data.test}          # what odometry and evaluation read
     do:
@@ -192,10 +189,8 @@ stages:
       - evaluate_segmentation
     outs:
       - data/reports/segmentation
-      - data/metrics/segmentation.json:
-          cache: false
-      - data/metrics/segmentation_per_sequence.json:
-          cache: false
+      - data/metrics/segmentation.json
+      - data/metrics/segmentation_per_sequence.json
 
   run_odometry:
     # CFEAR-3 on the raw radar: one stage per test sequence computing every odometry.raw_variants (cfear3, imu)
@@ -269,21 +264,15 @@ stages:
       - odometry.out_dir
       - evaluate_odometry
     outs:
-      - ${evaluate_odometry.metrics_path}:
-          cache: false
-      - ${evaluate_odometry.report_dir}/table2.md:
-          cache: false
-      - ${evaluate_odometry.report_dir}/config.json:
-          cache: false
+      - ${evaluate_odometry.metrics_path}
+      - ${evaluate_odometry.report_dir}/table2.md
+      - ${evaluate_odometry.report_dir}/config.json
     plots:
-      - ${evaluate_odometry.report_dir}/trajectories:
-          cache: false
-      - ${evaluate_odometry.report_dir}/fig10_mse.png:
-          cache: false
+      - ${evaluate_odometry.report_dir}/trajectories
+      - ${evaluate_odometry.report_dir}/fig10_mse.png
       - ${evaluate_odometry.report_dir}/fig10.json:
           x: sequence
           y: trans_improvement_pct
-          cache: false
 
   build_map:
     # OSM buildings -> wall segments (WallMap .npz) per test sequence; localization reads the .npz, not the XML
@@ -358,19 +347,14 @@ stages:
       - localization.variants
       - evaluate_localization
     outs:
-      - ${evaluate_localization.metrics_path}:   # per-sequence detail; the headline figures are in results/metrics.json
-          cache: false
-      - ${evaluate_localization.report_dir}/table5.md:
-          cache: false
-      - ${evaluate_localization.report_dir}/config.json:
-          cache: false
+      - ${evaluate_localization.metrics_path}   # per-sequence detail; the headline figures are in results/metrics.json
+      - ${evaluate_localization.report_dir}/table5.md
+      - ${evaluate_localization.report_dir}/config.json
     plots:
-      - ${evaluate_localization.report_dir}/trajectories:
-          cache: false
+      - ${evaluate_localization.report_dir}/trajectories
       - ${evaluate_localization.report_dir}/error_vs_distance:
           x: distance_m
           y: error_m
-          cache: false
 
   report:
     # the last stage: headline metrics (git-tracked, what `dvc exp show` compares) and the paper's tables
@@ -398,8 +382,7 @@ stages:
     outs:
       - ${report.markdown}:
           cache: false
-      - ${report.html}:
-          cache: false
+      - ${report.html}
 
 plots:
   - Training loss:

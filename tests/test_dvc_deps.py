@@ -54,3 +54,27 @@ def test_bytecode_caches_are_not_part_of_a_code_dependency():
     for p in ("pipeline/io/__pycache__/boreas.cpython-311.pyc", "stages/__pycache__", "pipeline/x.pyc"):
         assert repo.dvcignore.is_ignored(repo.fs, str(root / p)), p
     assert not repo.dvcignore.is_ignored(repo.fs, str(root / "pipeline/io/boreas.py"))
+
+
+def test_only_git_tracked_outputs_skip_the_dvc_cache():
+    """An output with ``cache: false`` is neither in DVC's cache nor (unless git tracks it) in a queued
+    experiment's copy of the workspace, so `dvc exp run --queue` reran its stage (training, ~7 min) every time.
+    Only the git-tracked results may skip the cache."""
+    import subprocess
+
+    params = yaml.safe_load(open("params.yaml"))
+    uncached = []
+    for name, stage in _stages().items():
+        body = stage.get("do", stage)
+        for kind in ("outs", "metrics", "plots"):
+            for out in body.get(kind, []):
+                if isinstance(out, dict):
+                    (path, opts), = out.items()
+                    if opts and opts.get("cache") is False:
+                        uncached.append((name, path))
+    assert uncached, "the report's results/ files are expected to be git-tracked, uncached outputs"
+    for name, path in uncached:
+        section, key = path.strip("${}").split(".") if path.startswith("${") else (None, None)
+        real = params[section][key] if section else path
+        tracked = subprocess.run(["git", "ls-files", "--error-unmatch", real], capture_output=True).returncode == 0
+        assert tracked, f"{name}: output {real} has cache: false but git does not track it (a queued experiment reruns it)"
