@@ -452,17 +452,17 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     far_m: 140.0             # ... to 140 m
     cell_levels: 5           # our choice: the cell size quantised to 5 steps (5, 10, 15, 20, 25 m), one grid each
     min_points: 5            # Radar-OSM: >= 5 points per cell
-    max_flatness: 0.3        # our choice, not tuned: a cell is wall-like when sqrt(l_min/l_max) stays under this
+    max_flatness: 0.3        # a cell is wall-like when sqrt(l_min/l_max) stays under this (our choice; tuned, below)
   registration:
     max_distance_m: 2.0      # Radar-OSM: association < 2 m
     max_normal_angle_rad: 0.35  # Radar-OSM: normals within 0.35 rad
     loss: cauchy             # our choice (the issue allows Huber or Cauchy)
-    loss_scale_m: 0.5        # our choice: about the synthetic map's per-building jitter (0.3 m) plus point noise
+    loss_scale_m: 3.0        # our choice, tuned (below); above the 2 m association gate the Cauchy loss is ~quadratic
     rounds: 5                # re-association rounds (our choice, not tuned)
     iterations: 3            # Gauss-Newton steps per round (our choice, not tuned)
     min_associations: 6      # fewer associated surface points: no registration, odometry only (our choice)
     min_eigen_ratio: 0.05    # Hessian direction < 5 % of the strongest (metres, radians x rms lever) is unobservable
-    point_sigma_m: 0.5       # per-point wall-distance noise behind the Hessian covariance (our choice)
+    point_sigma_m: 0.5       # per-point wall-distance noise behind the Hessian covariance (our choice; tuned, below)
   filter:                    # SE(2) EKF in the map frame
     q_longitudinal_m2: 0.4   # Radar-OSM process noise per 1.25 s: longitudinal 0.4 m^2,
     q_lateral_m2: 0.17       # lateral 0.17 m^2,
@@ -472,14 +472,21 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
-    gate_m: 3.0              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our choice:
-    gate_rad: 0.2            # twice the 1.5 m global offset of the synthetic map)
-  continuity:                # the paper's continuity weighting; values ours: on training drive boreas-2024-06-05-09-05 mean error
-                             # 1.49 m for these and for 4x/0.1x/1 m, 20-scan memory, 1.5 m bonus alike (no association changed)
+    gate_m: 3.0              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our
+    gate_rad: 0.2            # choice, tuned below: 2-4.5 m alike; a gate under the map's own misplacement keeps the
+                             # filter off the map, see bench/tune_localization.py)
+  continuity:                # the paper's continuity weighting (values ours). All the settings above marked "tuned" and
+                             # these three were chosen on data.val by `python bench/tune_localization.py` (score: mean
+                             # error with the drive's constant offset removed, over hong, hong_continuity, semantic_data,
+                             # semantic_odometry): 0.5036 m at the former values, 0.4652 m at these; loss_scale 0.5/1/2/3:
+                             # 0.5036/0.4776/0.4743/0.4725 m, point_sigma 0.25/0.5/1: 0.4727/0.4725/0.4727, max_flatness
+                             # 0.2/0.3/0.45: 0.4746/0.4725/0.4778. No up/down weighting helped (up 1/2/4: 0.4665/0.4725/
+                             # 0.4752 m; down 0.05-1.0: 0.4664-0.4654 m): the weights are off, the association bonus stays
     memory_scans: 8          # a wall stays tracked 8 scans (2 s) after its last use
-    up_weight: 2.0           # weight of a point on a tracked wall seen from the same side
-    down_weight: 0.2         # weight of a point whose side contradicts its wall's track
-    bonus_m: 0.5             # association: a tracked same-side wall counts 0.5 m nearer (contradicting: 0.5 m further)
+    up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
+    down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
+    bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further);
+                             # 0/0.5/1.0/1.5 m: 0.4654/0.4654/0.4652/0.4652 m
 
 evaluate_localization:       # position error of every localization variant over data.test (Table 5)
   baseline: hong             # improvement measured against this variant

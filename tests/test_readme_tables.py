@@ -26,7 +26,8 @@ ODO = {"cfear3/mean/trans_drift_pct": 0.498, "cfear3/pooled/trans_drift_pct": 0.
        "cfear3/mean/rot_drift_deg_per_100m": 0.21, "only_building_imu/mean/trans_drift_pct": 0.383,
        "only_building_imu/pooled/trans_drift_pct": 0.39, "only_building_imu/mean/rot_drift_deg_per_100m": 0.1,
        "only_building_imu/mean/improvement_over_cfear3_pct": 23.09}
-LOC = {"osm/s1/mean_error_m": 1.2345, "osm/s2/mean_error_m": 2.0, "osm/mean/mean_error_m": 1.61725}
+LOC = {"osm/s1/mean_error_m": 1.2345, "osm/s2/mean_error_m": 2.0, "osm/mean/mean_error_m": 1.61725,
+       "osm/mean/offset_removed_mean_m": 0.4321}
 README = f"# title\n\nprose 0.123 kept\n\n{START}\nhand-typed 0.349\n{END}\n\nafter\n"
 
 
@@ -68,8 +69,8 @@ def test_tables_are_written_from_the_metrics_and_checked(project):
         "| LiDAR supervision itself vs radar ground truth, clear / rain | 0.305 / 0.305 | 0.432 / 0.432 | 0.499 / 0.499 |",
         "| CFEAR-3 | 0.498 | 0.501 | 0.210 | – |",
         "| Only building + IMU | 0.383 | 0.390 | 0.100 | 23.090 |",
-        "| localization, mean error (m) | s1 | s2 | mean |",
-        "| osm | 1.234 | 2.000 | 1.617 |",
+        "| localization, mean error (m) | s1 | s2 | mean | mean, drive's offset removed |",
+        "| osm | 1.234 | 2.000 | 1.617 | 0.432 |",
     ):
         assert row in text, (row, text)
     assert "hand-typed" not in text and text.startswith("# title\n\nprose 0.123 kept\n\n") and text.endswith(f"{END}\n\nafter\n")

@@ -141,10 +141,25 @@ def test_tune_gyro_runs_on_the_val_split(val_project, capsys):
     assert best["gyro_sigma_rad"] in (0.001, incumbent)  # the grid and the params' value, which is tried first
 
 
+def test_tune_localization_runs_on_the_val_split(val_project, capsys):
+    best = _script("tune_localization").main(["--params", str(val_project / "params.yaml"), "--model-dir",
+                                              str(val_project / "model"), "--variants", "hong,semantic_data",
+                                              "--only", "registration.loss_scale_m",
+                                              "--grid", "registration.loss_scale_m=1.0", "--max-extend", "0"])
+    out = capsys.readouterr().out
+    assert re.search(r"validation split \['[^']+'\]; variants \['hong', 'semantic_data'\] \(odometry \['cfear3'\]\)",
+                     out), out
+    errors = [float(e) for e in re.findall(r"(?:hong|semantic_data) (\d+\.\d{4}) / \d+\.\d{4} m", out)]
+    assert len(errors) == 4 and all(0 <= e < 20 for e in errors), out  # two settings x two variants, in metres
+    start = yaml.safe_load((val_project / "params.yaml").read_text())["localization"]["registration"]["loss_scale_m"]
+    assert len(_grids(out)) == 1 and best["registration.loss_scale_m"] in (1.0, start), out
+    assert f"chosen: localization.registration.loss_scale_m={best['registration.loss_scale_m']}" in out, out
+
+
 def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
     p = yaml.safe_load((val_project / "params.yaml").read_text())
     p["data"]["val"] = []
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(p))
-    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro"):
+    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro", "tune_localization"):
         with pytest.raises(SystemExit, match="data.val is empty"):
             _script(name).main(["--params", str(tmp_path / "p.yaml")])

@@ -37,11 +37,13 @@ class LocError:
     yaw_rmse_deg: float
     p95_first_half_m: float
     p95_second_half_m: float
+    offset_removed_mean_m: float  # mean error once the drive's constant 2-D offset is removed (see summarize)
     scans: int
 
 
 def per_scan_errors(T_est: np.ndarray, T_gt: np.ndarray) -> dict[str, np.ndarray]:
-    """[N] arrays: ``error_m`` (2-D distance), ``lateral_m``, ``longitudinal_m``, ``yaw_rad``,
+    """[N] arrays: ``error_m`` (2-D distance), ``east_north_m`` [N, 2] (the error vector), ``lateral_m``,
+    ``longitudinal_m``, ``yaw_rad``,
     ``distance_m`` (driven along the truth) of poses ``T_enu_radar`` [N, 4, 4] against the truth."""
     d = T_est[:, :2, 3] - T_gt[:, :2, 3]
     head = np.arctan2(T_gt[:, 1, 0], T_gt[:, 0, 0])  # true radar x axis in the map plane
@@ -51,12 +53,17 @@ def per_scan_errors(T_est: np.ndarray, T_gt: np.ndarray) -> dict[str, np.ndarray
     yaw = np.arctan2(T_est[:, 1, 0], T_est[:, 0, 0]) - head
     yaw = (yaw + np.pi) % (2 * np.pi) - np.pi
     step = np.linalg.norm(np.diff(T_gt[:, :2, 3], axis=0), axis=1)
-    return {"error_m": np.hypot(d[:, 0], d[:, 1]), "lateral_m": lat, "longitudinal_m": lon, "yaw_rad": yaw,
+    return {"error_m": np.hypot(d[:, 0], d[:, 1]), "east_north_m": d, "lateral_m": lat, "longitudinal_m": lon, "yaw_rad": yaw,
             "distance_m": np.concatenate([[0.0], np.cumsum(step)])}
 
 
 def summarize(e: dict[str, np.ndarray]) -> LocError:
+    """The figures of one drive. ``offset_removed_mean_m`` is the mean distance of the error vectors from
+    their own mean: a map drawn a constant offset away from the true buildings (OSM's georeferencing error)
+    pulls every map-based estimate by that offset, which no localizer can see; this figure separates how
+    well a variant follows the map from where the map lies (an evaluation diagnostic, not a result)."""
     err = e["error_m"]
+    d = e["east_north_m"]
     half = len(err) // 2
     rms = lambda v: float(np.sqrt(np.mean(v**2)))  # noqa: E731
     return LocError(
@@ -64,7 +71,8 @@ def summarize(e: dict[str, np.ndarray]) -> LocError:
         max_error_m=float(err.max()), end_error_m=float(err[-1]), lateral_rmse_m=rms(e["lateral_m"]),
         longitudinal_rmse_m=rms(e["longitudinal_m"]), yaw_rmse_deg=math.degrees(rms(e["yaw_rad"])),
         p95_first_half_m=float(np.percentile(err[:half], 95)) if half else float("nan"),
-        p95_second_half_m=float(np.percentile(err[half:], 95)), scans=len(err))
+        p95_second_half_m=float(np.percentile(err[half:], 95)),
+        offset_removed_mean_m=float(np.linalg.norm(d - d.mean(axis=0), axis=1).mean()), scans=len(err))
 
 
 def mean_of(errors: list[LocError]) -> LocError:
@@ -78,7 +86,7 @@ def table5_markdown(res: dict[str, dict[str, LocError]], variants: list[str], se
                     baseline: str) -> str:
     """Mean position error (m) per variant (rows) and sequence, the mean, the change against
     ``baseline`` and the paper's figure, laid out like the paper's Table 5."""
-    head = ["Method", *sequences, "mean", f"vs {baseline}", "paper (Boreas)"]
+    head = ["Method", *sequences, "mean", f"vs {baseline}", "paper (Boreas)", "mean, offset removed"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
     best = min((res[v]["mean"].mean_error_m for v in variants), default=float("nan"))
     base = res[baseline]["mean"].mean_error_m if baseline in res else float("nan")
@@ -87,10 +95,13 @@ def table5_markdown(res: dict[str, dict[str, LocError]], variants: list[str], se
         cells = [f"{res[v][s].mean_error_m:.2f}" for s in sequences]
         mc = f"**{m:.2f}**" if m == best else f"{m:.2f}"
         rel = f"{100 * (m - base) / base:+.1f} %" if v != baseline and math.isfinite(base) else ""
-        lines.append("| " + " | ".join([LABELS.get(v, v), *cells, mc, rel, PAPER_TABLE5.get(v, "")]) + " |")
+        off = f"{res[v]['mean'].offset_removed_mean_m:.2f}"
+        lines.append("| " + " | ".join([LABELS.get(v, v), *cells, mc, rel, PAPER_TABLE5.get(v, ""), off]) + " |")
     lines.append("")
     lines.append("Mean 2-D position error per scan (m) against `applanix/radar_poses.csv`; the paper's column is its"
-                 " Table 5 range over Boreas drives (−20.55 % for the full method).")
+                 " Table 5 range over Boreas drives (−20.55 % for the full method). The last column is the mean error"
+                 " once each drive's constant offset is removed (the map's own misplacement, which no variant can"
+                 " see; a diagnostic of how closely a variant follows the map).")
     return "\n".join(lines) + "\n"
 
 

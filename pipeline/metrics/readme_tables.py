@@ -96,9 +96,11 @@ def localization_table(loc: dict) -> str:
         parts = k.split("/")
         if len(parts) == 3 and parts[2] == "mean_error_m" and parts[1] != "mean" and parts[1] not in seqs:
             seqs.append(parts[1])
-    rows = ["| localization, mean error (m) | " + " | ".join(seqs + ["mean"]) + " |", "|---|" + "---:|" * (len(seqs) + 1)]
+    rows = ["| localization, mean error (m) | " + " | ".join(seqs + ["mean", "mean, drive's offset removed"]) + " |",
+            "|---|" + "---:|" * (len(seqs) + 2)]
     for v in variants:
-        rows.append(_row(v, [fmt(loc.get(f"{v}/{s}/mean_error_m")) for s in [*seqs, "mean"]]))
+        rows.append(_row(v, [fmt(loc.get(f"{v}/{s}/mean_error_m")) for s in [*seqs, "mean"]]
+                         + [fmt(loc.get(f"{v}/mean/offset_removed_mean_m"))]))
     return "\n".join(rows) + "\n"
 
 

@@ -1,0 +1,148 @@
+"""Choose the localization settings that are ours (not Radar-OSM's published values) on the validation split,
+by how closely the map-based variants follow the map.
+
+For every ``data.val`` sequence it runs the real stages once into a temporary folder: ``segment_radar``
+(the trained model of ``--model-dir``), ``run_odometry`` for the odometry the variants read (``cfear3`` and
+``only_building_imu`` by default) and ``build_map``. Then, for each setting, ``localize_osm`` with every
+map variant of ``--variants`` and its 2-D position errors against the INS. The score is the mean, over those
+variants and sequences, of ``evaluate_localization``'s ``offset_removed_mean_m``: the mean error once the
+drive's constant offset is removed (the baseline and the method share the setting, so neither is tuned
+against the other). Why not the plain mean error, which the script prints too: the synthetic map, like OSM,
+is drawn a constant offset (1.5 m) away from the buildings, and the filter starts at the true first pose;
+every setting that makes the filter follow the map less (a registration gate under the offset, a larger
+point sigma) then scores better on the plain error while the localizer stops using the map. On
+``boreas-2024-06-08-15-30`` a 1 m gate took the plain mean error from 1.50 to 1.20 m that way.
+
+A coordinate search (``bench/tuning.py``) goes one key at a time and extends a grid while its best value
+lies on an edge. Neither the training nor the test drives are touched.
+
+    python bench/tune_localization.py                      # the default grids below
+    python bench/tune_localization.py --only registration.loss_scale_m --grid registration.loss_scale_m=0.3,0.5
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+from tuning import add_search_args, coordinate_search, grids_from_args, val_split  # noqa: E402
+
+from stages.common import load_params  # noqa: E402
+
+# localization.<section>.<key>: every value here is "our choice" in params.yaml (Radar-OSM publishes the rest)
+GRID = {
+    "registration.loss_scale_m": [0.25, 0.5, 1.0],
+    "registration.point_sigma_m": [0.25, 0.5, 1.0],
+    "surface.max_flatness": [0.2, 0.3, 0.45],
+    "filter.gate_m": [2.0, 3.0, 4.5],
+    "continuity.up_weight": [1.0, 2.0, 4.0],
+    "continuity.down_weight": [0.05, 0.2, 0.5],
+    "continuity.bonus_m": [0.0, 0.5, 1.0],
+}
+BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
+          "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
+          "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0)}
+MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
+
+
+def _get(loc: dict, key: str):
+    section, name = key.split(".")
+    return loc[section][name]
+
+
+def errors_m(p, seq_name: str, tum_txt: Path) -> tuple[float, float]:
+    """(mean 2-D position error, the same with the drive's constant offset removed) in metres of a
+    localization trajectory (Boreas odometry format) against the INS."""
+    from pipeline.io.odometry_format import read_boreas_odometry
+    from pipeline.io.sequence import open_sequence
+    from pipeline.metrics.localization import per_scan_errors, summarize
+
+    gt = open_sequence(p.data.sequence_dir(seq_name), p.data.dataset).radar_poses()
+    index = {int(t): i for i, t in enumerate(gt.t_us)}
+    t, T = read_boreas_odometry(tum_txt)
+    T_gt = gt.T_enu_sensor()[[index[int(x)] for x in t]]
+    r = summarize(per_scan_errors(T, T_gt))
+    return r.mean_error_m, r.offset_removed_mean_m
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from stages.build_map import main as build_map
+    from stages.localize_osm import main as localize_osm
+    from stages.run_odometry import main as run_odometry
+    from stages.segment_radar import main as segment_radar
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
+    ap.add_argument("--model-dir", type=Path, default=ROOT / "data/models/unet")
+    ap.add_argument("--variants", default=",".join(MAP_VARIANTS), help="map variants scored (comma-separated)")
+    add_search_args(ap)
+    args = ap.parse_args(argv)
+    p = load_params(args.params)
+    seqs = val_split(p, "tune_localization")
+    grids = grids_from_args(args, GRID)
+    variants = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in variants if v not in p.localization.definitions]
+    if unknown:
+        raise SystemExit(f"tune_localization: unknown localization variant(s) {unknown}")
+    odometries = sorted({p.localization.definitions[v].odometry for v in variants})
+    base = yaml.safe_load(Path(args.params).read_text())
+    raw = Path(p.data.raw_dir).resolve()
+    print(f"validation split {seqs}; variants {variants} (odometry {odometries}); score: -(mean error m with the "
+          "drive's constant offset removed) over variants and sequences, higher is better; shown: mean error / "
+          "offset removed", flush=True)
+    with tempfile.TemporaryDirectory() as d:
+        q = yaml.safe_load(yaml.safe_dump(base))
+        q["data"].update(raw_dir=str(raw), work_dir=f"{d}/work")
+        q["odometry"]["out_dir"] = f"{d}/odometry"
+        q["build_map"]["out_dir"] = f"{d}/map"
+        q["localization"].update(odometry_dir=f"{d}/odometry", variants=variants)
+        for s in seqs:  # the inputs every setting shares, made once
+            pfile = Path(d) / "params_inputs.yaml"
+            pfile.write_text(yaml.safe_dump(q))
+            with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
+                segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
+                run_odometry(sequence=s, variants=",".join(odometries), params=pfile)
+                build_map(sequence=s, params=pfile)
+        runs = [0]
+
+        def score(setting: dict) -> float:
+            runs[0] += 1
+            r = yaml.safe_load(yaml.safe_dump(q))
+            for key, value in setting.items():
+                section, name = key.split(".")
+                r["localization"][section][name] = value
+            r["localization"]["out_dir"] = out = f"{d}/loc{runs[0]}"
+            pfile = Path(d) / f"params{runs[0]}.yaml"
+            pfile.write_text(yaml.safe_dump(r))
+            errors = []
+            for s in seqs:
+                with contextlib.redirect_stderr(io.StringIO()):
+                    localize_osm(sequence=s, variant=variants, params=pfile)
+                row = {v: errors_m(p, s, Path(out) / v / f"{s}.txt") for v in variants}
+                errors += [e[1] for e in row.values()]
+                label = ", ".join(f"{k}={v}" for k, v in setting.items())
+                print(f"    {label}\n      {s}: " + "  ".join(f"{v} {e:.4f} / {o:.4f} m" for v, (e, o) in row.items()),
+                      flush=True)
+            return -float(np.mean(errors))
+
+        start = {k: _get(base["localization"], k) for k in grids}
+        best, final = coordinate_search(start, grids, score, rounds=args.rounds, bounds=BOUNDS,
+                                        max_extend=args.max_extend)
+    print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids)
+          + f"   (mean error, offset removed {-final:.4f} m)")
+    return best
+
+
+if __name__ == "__main__":
+    main()
