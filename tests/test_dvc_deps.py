@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import yaml
 
 from pipeline.config import Params
@@ -54,6 +55,26 @@ def test_bytecode_caches_are_not_part_of_a_code_dependency():
     for p in ("pipeline/io/__pycache__/boreas.cpython-311.pyc", "stages/__pycache__", "pipeline/x.pyc"):
         assert repo.dvcignore.is_ignored(repo.fs, str(root / p)), p
     assert not repo.dvcignore.is_ignored(repo.fs, str(root / "pipeline/io/boreas.py"))
+
+
+def test_an_interrupted_atomic_write_is_not_part_of_a_folder_dependency(tmp_path):
+    """A stage killed while writing leaves atomic_path's temporary beside its target; evaluate_labels depends
+    on the whole labels folder, whose hash it would change (a queued experiment then reran evaluate_labels)."""
+    from pathlib import Path
+
+    from dvc.repo import Repo
+
+    from pipeline.atomic import atomic_path
+
+    root = Path(__file__).resolve().parents[1]
+    repo = Repo(str(root))
+    target = root / "data/work/labels/s.zarr"
+    with pytest.raises(RuntimeError), atomic_path(tmp_path / "s.zarr") as tmp:  # the name it would leave behind
+        name = tmp.name if tmp.parent == tmp_path else tmp.parent.name
+        raise RuntimeError("killed")
+    for left in (name, ".s.zarr.old"):  # the temporary, and the old folder while a folder is swapped
+        assert repo.dvcignore.is_ignored(repo.fs, str(target.parent / left)), left
+    assert not repo.dvcignore.is_ignored(repo.fs, str(target))
 
 
 def test_only_git_tracked_outputs_skip_the_dvc_cache():
