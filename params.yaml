@@ -330,6 +330,8 @@ segment_radar:
   overlap: 0.02              # fraction of each window shared with the next (blended; 8 bins at 424)
   batch: 8                   # windows per forward pass
   threads: 0                 # torch threads; 0 = all cores
+  precision: float32         # float32 (as trained; TorchScript-frozen) | bfloat16 (CPU autocast: faster on CPUs with
+                             # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
   mask_threshold: 0.5        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on

@@ -1,5 +1,6 @@
 """Bench: the render_bev and segment_radar *stages* end to end (PNG read, compute, zarr writes), in scans/s,
-at the params.yaml defaults (targets: render_bev >= 50, segment_radar >= 8 full scans/s on 2 cores).
+at the params.yaml defaults (targets: render_bev >= 50, segment_radar >= 12 full scans/s on 2 cores), segment_radar
+for each ``--precision`` (float32, the default, and bfloat16).
 
 By default on the tests' moving world at Boreas size (400 azimuths x 3360 raw bins), written to a temporary
 folder; ``--sequence NAME`` times the stages on a real sequence of ``data/raw`` instead (its labels from
@@ -31,6 +32,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sequence", help="time the stages on this real sequence (data/raw/<sequence>)")
     ap.add_argument("--scans", type=int, default=48, help="scans of the synthetic moving world")
+    ap.add_argument("--precision", nargs="+", default=["float32", "bfloat16"],
+                    help="segment_radar.precision values to time (float32 is the default)")
     args = ap.parse_args()
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     with tempfile.TemporaryDirectory() as d:
@@ -62,12 +65,16 @@ def main() -> None:
         mdir = d / "model"
         mdir.mkdir()
         save_model(mdir / "model.pt", RadarUNet(spec), spec, {"range_pool": pool, "window_bins": tp["window_bins"]})
-        t0 = time.perf_counter()
-        segment_radar.main(sequence=seq, params_path=pfile, model_dir=mdir)
-        dt = time.perf_counter() - t0
         sp = params["segment_radar"]
-        print(f"segment_radar stage: {n / dt:.1f} full scans/s ({n} scans, width {spec.width}, depth {spec.depth}, "
-              f"window {sp['window_bins']}, overlap {sp['overlap']}, with PNG read + 3 masked images + zarr write)")
+        for precision in args.precision:
+            sp["precision"] = precision
+            pfile.write_text(yaml.safe_dump(params))
+            t0 = time.perf_counter()
+            segment_radar.main(sequence=seq, params_path=pfile, model_dir=mdir)
+            dt = time.perf_counter() - t0
+            print(f"segment_radar stage, {precision}: {n / dt:.1f} full scans/s ({n} scans, width {spec.width}, depth "
+                  f"{spec.depth}, window {sp['window_bins']}, overlap {sp['overlap']}, with PNG read + 3 masked images "
+                  "+ zarr write)")
         shutil.rmtree(work, ignore_errors=True)
 
 

@@ -48,6 +48,7 @@ def main(
             threshold=cfg.threshold,
             mask_threshold=cfg.mask_threshold,
             variants=cfg.variants,
+            precision=cfg.precision,
         )
     except ValueError as exc:
         raise ConfigError(f"{params_path}: segment_radar: {exc}") from None

@@ -353,3 +353,32 @@ def test_masked_images_use_the_mask_threshold():
     assert np.array_equal(images["b"], power * keep)
     assert np.array_equal(p_u8, loose.segment(power)[0])  # probabilities do not depend on it
     assert 0 < keep.sum() < keep.size
+
+
+def test_frozen_inference_matches_the_eager_network():
+    """segment_radar runs the U-Net TorchScript-frozen: float32 logits as the eager (batch norms folded) model's,
+    for every batch size it meets, up to float rounding (the fused kernels may sum in another order with some
+    thread counts) and the same on every call; bfloat16 stays within a few hundredths in probability."""
+    from pipeline.radarseg.unet import FrozenInference, RadarUNet, UNetSpec, prepare_for_inference
+
+    torch.manual_seed(1)
+    model = RadarUNet(UNetSpec(width=4, depth=2))
+    for bn in (m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)):  # non-trivial eval statistics
+        bn.running_mean.uniform_(-0.5, 0.5)
+        bn.running_var.uniform_(0.5, 2.0)
+    eager = prepare_for_inference(model)
+    frozen = FrozenInference(model)
+    x = torch.rand(3, 1, 16, 32) * 255
+    with torch.inference_mode():
+        ref = eager(x.contiguous(memory_format=torch.channels_last))
+        unprepared = model.eval()(x)
+    for batch in (3, 1):  # a second shape is traced anew
+        got = frozen(x[:batch].contiguous(memory_format=torch.channels_last))
+        assert torch.allclose(got, ref[:batch], rtol=0, atol=1e-5)
+        assert torch.equal(got, frozen(x[:batch].contiguous(memory_format=torch.channels_last)))
+    assert torch.allclose(ref, unprepared, atol=1e-4)  # folding the batch norms is exact up to rounding
+    bf = FrozenInference(model, "bfloat16")(x.contiguous(memory_format=torch.channels_last))
+    assert bf.dtype == torch.float32 and (torch.sigmoid(bf) - torch.sigmoid(ref)).abs().max() < 0.05
+    assert frozen.multiple == 4 and frozen.eval() is frozen and not frozen.training
+    with pytest.raises(ValueError, match="float32 or bfloat16"):
+        FrozenInference(model, "float16")

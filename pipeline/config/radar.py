@@ -114,6 +114,9 @@ class SegmentRadarParams(Section):
         description="masked radar image name -> classes whose bins are kept",
     )
     threads: int = Field(0, ge=0, description="torch threads; 0 = all cores")
+    precision: Literal["float32", "bfloat16"] = Field(
+        "float32", description="network arithmetic: float32 as trained, or bfloat16 (CPU autocast; faster on CPUs "
+        "with bf16 units, probabilities change by a few thousandths)")
     compress_level: int = Field(1, ge=0, le=9, description="zstd level of radar_seg.zarr")
 
 

@@ -11,6 +11,8 @@ from pipeline.radarseg.sliding import predict_scan
 class RadarSegmenter:
     """Sliding-window segmentation of raw polar scans, and the masked images per semantic variant.
 
+    The network runs frozen (``FrozenInference``): float32 as trained, or ``precision="bfloat16"``.
+
     ``variants`` maps a name to the classes whose bins are kept; a class the model was not
     trained for is a ValueError.
     """
@@ -26,10 +28,11 @@ class RadarSegmenter:
         threshold: float = 0.5,
         mask_threshold: float | None = None,
         variants: dict[str, list[str]] | None = None,
+        precision: str = "float32",
     ):
-        from pipeline.radarseg.unet import prepare_for_inference
+        from pipeline.radarseg.unet import FrozenInference
 
-        self.model = prepare_for_inference(model)
+        self.model = FrozenInference(model, precision)
         self.range_pool, self.window, self.overlap = int(range_pool), window_bins, overlap
         self.batch, self.threshold = batch, threshold
         self.mask_threshold = threshold if mask_threshold is None else mask_threshold
