@@ -295,7 +295,9 @@ render_bev:
   label_azimuth_halfwidth_deg: 0.9  # each LiDAR point labels the azimuth rows within this angle (radar beam half-width)
   label_range_halfwidth_m: 0.5  # ... and the range bins within this distance (radar range spread); 0/0 = one bin
   accumulate_static_ms: 500.0  # vegetation and building also from every LiDAR scan within this time of the azimuth
-                             # (static, so the INS poses place them; vehicles move: nearest scan only). 0 = off
+                             # (static, so the INS poses place them; vehicles move: nearest scan only). 0 = off.
+                             # Checked on data.val (`python bench/bev_label_quality.py --accumulate 0 250 500 1000`,
+                             # labels vs radar truth, vegetation + building IoU): 0.395, 0.602, 0.623, 0.602
   static_vote: true          # per footprint cell, the static class with fewer accumulated points is dropped
                              # (outvotes one scan's segmenter errors; bench/bev_label_quality.py)
   compress_level: 1          # zstd level of bev.zarr (1: fast, nearly as small on sparse labels)

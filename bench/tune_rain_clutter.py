@@ -25,12 +25,14 @@ from stages.common import load_params  # noqa: E402
 from stages.run_odometry import cfear_config  # noqa: E402
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
+def main(argv: list[str] | None = None) -> dict[float, float]:
+    """{clutter_db: end-point error % of the distance driven}, printed with the degraded scans."""
+    ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("clutter_db", type=float, nargs="+")
     ap.add_argument("--params", default="params.yaml")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     odo = cfear_config(load_params(args.params).odometry)
+    result = {}
     for c in args.clutter_db:
         cfg = tiny_profile(num_sequences=2)
         cfg = cfg.model_copy(update={"sequences": cfg.sequences[1:],
@@ -43,8 +45,10 @@ def main() -> None:
             Tg = planar_ground_truth(gt.rpy_rad, gt.xyz_enu_m)
         E = np.linalg.inv(np.linalg.inv(T[0]) @ T[-1]) @ (np.linalg.inv(Tg[0]) @ Tg[-1])
         length = np.sum(np.linalg.norm(np.diff(Tg[:, :2, 3], axis=0), axis=1))
-        print(f"clutter_db {c:6.1f}: end error {100 * np.linalg.norm(E[:2, 3]) / length:6.2f} % of {length:.1f} m, "
+        result[c] = float(100 * np.linalg.norm(E[:2, 3]) / length)
+        print(f"clutter_db {c:6.1f}: end error {result[c]:6.2f} % of {length:.1f} m, "
               f"{sum(s.degraded for s in steps)} of {len(steps)} scans degraded", flush=True)
+    return result
 
 
 if __name__ == "__main__":

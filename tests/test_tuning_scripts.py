@@ -156,6 +156,14 @@ def test_tune_localization_runs_on_the_val_split(val_project, capsys):
     assert f"chosen: localization.registration.loss_scale_m={best['registration.loss_scale_m']}" in out, out
 
 
+def test_tune_rain_clutter_runs_on_its_purpose_made_drive(capsys):
+    """The simulator's rain clutter level is calibrated on the tiny profile's own rain drive (no dataset drive)."""
+    res = _script("tune_rain_clutter").main(["-72"])
+    out = capsys.readouterr().out
+    assert re.search(r"clutter_db  -72.0: end error +\d+\.\d\d % of \d+\.\d m, \d+ of \d+ scans degraded", out), out
+    assert 0 < res[-72.0] < 50  # CFEAR-3 on a short rain drive: a few per cent, not a standing start (100 %)
+
+
 def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
     p = yaml.safe_load((val_project / "params.yaml").read_text())
     p["data"]["val"] = []
