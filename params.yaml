@@ -306,7 +306,9 @@ train:
   seed: 0                    # seeds the initial weights and the window sampling
   lr: 1.0e-3                 # AdamW peak learning rate (the paper: 1e-4). Chosen on data.val: train each candidate
                              # (`dvc exp run -S train.lr=1e-4`, or `python -m stages.train --params P --out-dir M`),
-                             # then `python bench/eval_model.py M1 M2 ...` (figures: see the lead's note of the full run)
+                             # then `python bench/eval_model.py M1 M2 ...`. Rechecked with the current labels, val IoU
+                             # vehicle/vegetation/building (mean): 3e-4 0.250/0.213/0.232 (0.232), 1e-3 0.225/0.195/
+                             # 0.314 (0.245), 3e-3 0.269/0.189/0.248 (0.235)
   weight_decay: 1.0e-6       # AdamW weight decay (paper)
   beta1: 0.9                 # AdamW beta1 (paper)
   beta2: 0.999               # AdamW beta2
@@ -336,10 +338,11 @@ segment_radar:
                              # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
-  mask_threshold: 0.5        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
-                             # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu` with the
-                             # model of this commit: drift of only_building_imu 0.3 0.1916, 0.5 0.1890, 0.7 0.1981,
-                             # 0.9 0.2088 %
+  mask_threshold: 0.3        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
+                             # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu --grid
+                             # mask_threshold=0.3,0.5,0.7` with the model of this commit: drift of only_building_imu
+                             # 0.1 0.2157, 0.3 0.1817, 0.5 0.1897, 0.7 0.1966 % (the model before the refinement
+                             # retune: 0.3 0.1916, 0.5 0.1890, 0.7 0.1981, 0.9 0.2088 %)
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]
     vehicle_removed: [vegetation, building]
