@@ -29,7 +29,7 @@ ODO = {"cfear3/a/trans_drift_pct": 0.8, "cfear3/a/rot_drift_deg_per_100m": 0.3,
        "only_building/a/kstrongest_mse": 123.4}
 LOC = {"hong/a/mean_error_m": 4.0, "hong/b/mean_error_m": 5.0, "hong/mean/mean_error_m": 4.5,
        "semantic_odometry/a/mean_error_m": 3.0, "semantic_odometry/b/mean_error_m": 4.2,
-       "semantic_odometry/mean/mean_error_m": 3.6}
+       "semantic_odometry/mean/mean_error_m": 3.6, "semantic_odometry/mean/offset_removed_mean_m": 0.3456}
 
 
 def test_headline_nests_one_key_per_figure():
@@ -104,7 +104,8 @@ def test_report_stage_writes_tables_from_the_metrics(tmp_path, monkeypatch):
     assert "| radseg, clear test drives, vs LiDAR labels (Table 1 metric) | 0.659 | 0.468 | 0.429 |" in md
     assert "| paper, Boreas | 0.340 | 0.200 | 0.425 |" in md
     assert "0.630 / 0.225" in md and "-30.0 %" in md  # only_building_imu mean and its gain over cfear3 (0.63 vs 0.9)
-    assert "| semantic_odometry | 3.00 | 4.20 | 3.60 | -20.0 % | 3.28 | -28.4 % |" in md
+    assert "| semantic_odometry | 3.00 | 4.20 | 3.60 | -20.0 % | 3.28 | -28.4 % | 0.35 |" in md
+    assert "| hong | 4.00 | 5.00 | 4.50 | +0.0 % | 4.58 | +0.0 % | – |" in md  # no offset-removed figure: a dash
     assert "0.330 → 0.580" in md and "123.4" in md
     html = (tmp_path / "reports" / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html

@@ -118,10 +118,13 @@ def table5(loc: dict) -> Section:
         p = paper.mean(pub[v]) if v in pub else None
         rows.append([v] + [fmt(_num(loc.get(f"{v}/{s}/mean_error_m")), 2) for s in seqs]
                     + [fmt(mean, 2), _pct_change(mean, hong), fmt(p, 2),
-                       _pct_change(p, paper.mean(pub["hong"])) if p is not None else "–"])
-    header = ["variant", *seqs, "mean", "vs hong", "paper Boreas mean", "paper vs hong"]
+                       _pct_change(p, paper.mean(pub["hong"])) if p is not None else "–",
+                       fmt(_num(loc.get(f"{v}/mean/offset_removed_mean_m")), 2)])
+    header = ["variant", *seqs, "mean", "vs hong", "paper Boreas mean", "paper vs hong", "mean, offset removed"]
     return Section("Table 5: OSM localization, average position error (m)",
-                   "2-D distance to the INS position at every radar scan, pose tracking from the first INS pose.",
+                   "2-D distance to the INS position at every radar scan, pose tracking from the first INS pose. "
+                   "Last column: the mean error once each drive's constant offset is removed (the map's own "
+                   "misplacement, which no variant can see; docs/localization.md).",
                    [Table(header, rows)])
 
 
