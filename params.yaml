@@ -17,8 +17,9 @@ data:
   test: [boreas-2024-06-06-16-45, boreas-2024-06-07-11-20]    # test split (the last one in rain)
 
 compute:                     # not a DVC param of any stage: results are identical for any value (a test checks)
-  workers: 0                 # processes for the per-scan loops of segment_ground, label_lidar, refine_labels,
-                             # evaluate_labels and localize_osm (0: every core)
+  workers: 0                 # processes for the per-scan loops of label_lidar, refine_labels, evaluate_labels,
+                             # evaluate_segmentation and localize_osm (0: every core); segment_ground runs its scans in
+                             # order in one process (Patchwork++ carries state from scan to scan)
 
 simulate:
   world_seed: 7              # seed of the city (streets, buildings, trees, furniture); one city for all drives

@@ -56,16 +56,19 @@ def main(
     """Flag ground points (Patchwork++) and points outside the radar's field of view."""
     import numpy as np
 
-    from pipeline.parallel import map_scans
+    from tqdm import tqdm
+
     from pipeline.store import atomic_store, write_dense, write_ragged
 
     setup_logging()
     p = load_params(params)
     cfg = p.segment_ground
-    _init(str(params), sequence)  # checks the inputs here, before any worker starts
+    _init(str(params), sequence)  # checks the inputs
     seq, max_range_m = _W["seq"], _W["max_range_m"]
-    results = map_scans(_init, (str(params), sequence), _one, len(seq.lidar_times_us), p.compute.resolved(),
-                        f"segment_ground {sequence}")
+    # one process, scans in order: Patchwork++ adapts its elevation and flatness thresholds from scan to scan, so
+    # a scan's flags depend on every scan before it; split over worker processes, they depended on which worker
+    # happened to take which chunk (three runs gave three results). Sequential costs ~5 s per sequence.
+    results = [_one(i) for i in tqdm(range(len(seq.lidar_times_us)), desc=f"segment_ground {sequence}", unit="scan")]
     finite, ground, fov = ([r[k] for r in results] for k in range(3))
     dropped = int(sum((~f).sum() for f in finite))
     total = sum(len(f) for f in finite)
