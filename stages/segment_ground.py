@@ -55,7 +55,6 @@ def main(
 ) -> None:
     """Flag ground points (Patchwork++) and points outside the radar's field of view."""
     import numpy as np
-
     from tqdm import tqdm
 
     from pipeline.store import atomic_store, write_dense, write_ragged
