@@ -176,3 +176,26 @@ def test_label_stages_give_identical_stores_for_one_and_two_workers(tmp_path, mo
         for k in arrays:
             ra, rb = Ragged(a, k), Ragged(b, k)
             assert np.array_equal(ra.offsets, rb.offsets) and np.array_equal(ra.all(), rb.all()), (name, k)
+
+
+def test_segment_ground_carries_patchwork_state_through_the_scans_in_order(tmp_path, monkeypatch):
+    """Patchwork++ adapts its thresholds from scan to scan, so segment_ground runs the scans in order through one
+    instance whatever compute.workers says (split over workers, a fresh clone and two reruns gave three
+    different ground stores). Reference: one GroundSegmenter over the scans in order, in this test."""
+    from pipeline.io.sequence import open_sequence
+    from pipeline.lidar.ground import GroundConfig, GroundSegmenter, finite_mask
+
+    setup_world(tmp_path, monkeypatch)
+    params = yaml.safe_load(Path("params.yaml").read_text())
+    params["compute"] = {"workers": 2}
+    Path("p2.yaml").write_text(yaml.safe_dump(params))
+    code, out = run("segment_ground", "--sequence", "seq-a", "--params", "p2.yaml")
+    assert code == 0, out
+    seq = open_sequence(Path("data/raw/seq-a"))
+    from stages.common import load_params
+
+    seg = GroundSegmenter(GroundConfig(**load_params(Path("p2.yaml")).segment_ground.patchwork.model_dump()))
+    got = Ragged(open_store("data/work/ground/seq-a.zarr"), "ground")
+    for i in range(len(seq.lidar_times_us)):
+        pts = seq.lidar(i)
+        np.testing.assert_array_equal(got[i], seg(pts, finite_mask(pts)), err_msg=f"scan {i}")
