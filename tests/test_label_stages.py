@@ -184,16 +184,24 @@ def test_segment_ground_carries_patchwork_state_through_the_scans_in_order(tmp_p
     different ground stores). Reference: one GroundSegmenter over the scans in order, in this test."""
     from pipeline.io.sequence import open_sequence
     from pipeline.lidar.ground import GroundConfig, GroundSegmenter, finite_mask
+    from stages.common import load_params
 
-    setup_world(tmp_path, monkeypatch)
-    params = yaml.safe_load(Path("params.yaml").read_text())
+    monkeypatch.chdir(tmp_path)
+    rng = np.random.default_rng(0)
+    scans = {i: cast(Scene(), rng, beams=32, azimuths=512, max_range_m=60.0)[0] for i in range(12)}
+    write_tiny_sequence(tmp_path / "data/raw/seq-a", seed=1, scans=12, extra=scans)
+    cfg = GroundConfig(**Params().segment_ground.patchwork.model_dump())
+    in_order = GroundSegmenter(cfg)
+    hist = [in_order(p, finite_mask(p)) for p in scans.values()]
+    fresh = [GroundSegmenter(cfg)(p, finite_mask(p)) for p in scans.values()]
+    assert any((a != b).any() for a, b in zip(hist, fresh, strict=True))  # the state the order carries
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    params["data"].update(sequences=["seq-a"], train=["seq-a"], val=[], test=[])
     params["compute"] = {"workers": 2}
     Path("p2.yaml").write_text(yaml.safe_dump(params))
     code, out = run("segment_ground", "--sequence", "seq-a", "--params", "p2.yaml")
     assert code == 0, out
     seq = open_sequence(Path("data/raw/seq-a"))
-    from stages.common import load_params
-
     seg = GroundSegmenter(GroundConfig(**load_params(Path("p2.yaml")).segment_ground.patchwork.model_dump()))
     got = Ragged(open_store("data/work/ground/seq-a.zarr"), "ground")
     for i in range(len(seq.lidar_times_us)):
