@@ -28,7 +28,7 @@ from pipeline.radarseg.data import load_sets, open_bev  # noqa: E402
 from pipeline.radarseg.evaluate import SequenceEvaluation  # noqa: E402
 from pipeline.radarseg.sliding import predict_scan  # noqa: E402
 from pipeline.radarseg.train import load_model  # noqa: E402
-from pipeline.radarseg.unet import prepare_for_inference  # noqa: E402
+from pipeline.radarseg.unet import FrozenInference  # noqa: E402
 from stages.common import load_params  # noqa: E402
 
 
@@ -59,7 +59,7 @@ def main() -> None:
     print(f"{'model':<28} {'set':<26} " + " ".join(f"{c:>10}" for c in CLASSES) + "   scans/s")
     for mdir in args.models:
         model, payload = load_model(mdir / "model.pt")
-        model = prepare_for_inference(model)
+        model = FrozenInference(model, sr.precision)  # the network as segment_radar runs it
         for name, (grid, scans) in sets.items():
             ev = SequenceEvaluation()
             t0 = time.perf_counter()

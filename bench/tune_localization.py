@@ -107,9 +107,9 @@ def main(argv: list[str] | None = None) -> dict:
         q["odometry"]["out_dir"] = f"{d}/odometry"
         q["build_map"]["out_dir"] = f"{d}/map"
         q["localization"].update(odometry_dir=f"{d}/odometry", variants=variants)
+        pfile = Path(d) / "params_inputs.yaml"
+        pfile.write_text(yaml.safe_dump(q))
         for s in seqs:  # the inputs every setting shares, made once
-            pfile = Path(d) / "params_inputs.yaml"
-            pfile.write_text(yaml.safe_dump(q))
             with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
                 segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
                 run_odometry(sequence=s, variants=",".join(odometries), params=pfile)

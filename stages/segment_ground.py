@@ -15,7 +15,7 @@ from stages.common import DEFAULT_PARAMS, ParamsOpt, SequenceOpt, cli_errors, lo
 log = logging.getLogger("radseg.segment_ground")
 
 
-_W: dict = {}  # one worker's inputs (pipeline.parallel.map_scans)
+_W: dict = {}  # the sequence's inputs and its one Patchwork++ instance (set by _init, used by _one)
 
 
 def _init(params_path: str, sequence: str) -> None:
