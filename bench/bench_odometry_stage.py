@@ -69,7 +69,7 @@ def make_project(src: Path, dst: Path, n_scans: int, rewrite: bool) -> tuple[Pat
             q = power.copy()
             q[q < cut] = 0
             write_dense(g, f"masked/{m}", q)
-    params["data"].update(raw_dir=str(dst / "raw"), work_dir=str(dst / "work"), sequences=[seq], train=[], test=[seq])
+    params["data"].update(raw_dir=str(dst / "raw"), work_dir=str(dst / "work"), sequences=[seq], train=[], val=[], test=[seq])
     params["odometry"]["out_dir"] = str(dst / "odometry")
     path = dst / "params.yaml"
     path.write_text(yaml.safe_dump(params))

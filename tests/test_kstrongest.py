@@ -31,6 +31,27 @@ def test_matches_per_row_sort(seed):
         assert rows.tolist() == ref_r and cols.tolist() == ref_c
 
 
+@pytest.mark.parametrize("z", [-1.0, 0.0, 59.5, 60.0, 200.4, 254.5, 255.0, 300.0])
+def test_selection_with_row_counts_matches_the_sort_for_any_threshold_and_min_bin(z):
+    """kstrongest_with_counts (one pass over the candidates, uint8 comparison at floor(z)) against the
+    per-row sort on the bins from min_bin on, and its counts against a plain count over the whole row."""
+    from pipeline.odometry.kstrongest import kstrongest_with_counts
+
+    rng = np.random.default_rng(int(z * 10) % 97)
+    for _ in range(25):
+        a, r = int(rng.integers(1, 20)), int(rng.integers(1, 70))
+        p = rng.integers(0, 256, (a, r)).astype(np.uint8)
+        if rng.random() < 0.5:  # coarse values: many ties
+            p = (p // 50 * 50).astype(np.uint8)
+        k, mb = int(rng.integers(0, 12)), int(rng.integers(0, 6))
+        rows, cols, counts = kstrongest_with_counts(p, k, z, mb)
+        ref_r, ref_c = _reference(p[:, mb:], k, z) if mb < r else ([], [])
+        assert rows.tolist() == ref_r and cols.tolist() == [c + mb for c in ref_c]
+        assert counts.tolist() == [int(np.sum(p[i].astype(float) > z)) for i in range(a)]
+        i2 = kstrongest_indices(p, k, z, mb)
+        assert rows.tolist() == i2[0].tolist() and cols.tolist() == i2[1].tolist()
+
+
 def test_float_power_uses_argpartition_and_agrees_without_ties():
     rng = np.random.default_rng(7)
     p = rng.random((30, 200)) * 255

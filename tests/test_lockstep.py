@@ -70,8 +70,9 @@ def test_split_variants(parts):
 
 
 def test_kstrongest_mse_equals_the_float_mean(scans):
+    from pipeline.odometry.cfear import select_returns
     from pipeline.odometry.kstrongest import kstrongest_image, min_bin_for
-    from pipeline.odometry.lockstep import kstrongest_mse
+    from pipeline.odometry.lockstep import kstrongest_mse, kstrongest_mse_of
 
     cfg = CfearConfig()
     for s in scans[:4]:
@@ -80,3 +81,9 @@ def test_kstrongest_mse_equals_the_float_mean(scans):
         m = _masked("only_building", s)
         want = float(np.mean((a.astype(np.float64) - kstrongest_image(m, cfg.k, cfg.z_min, mb).astype(np.float64)) ** 2))
         assert kstrongest_mse(a, m, cfg, s.resolution_m) == want > 0
+        # what run_variants computes, from the two selections without images: the same float
+        sel_raw, sel_m = (select_returns(x, s.resolution_m, cfg) for x in (s.power, m))
+        assert kstrongest_mse_of(s.power, sel_raw, m, sel_m) == want
+        assert kstrongest_mse_of(s.power, sel_raw, s.power, sel_raw) == 0.0
+        empty = select_returns(np.zeros_like(m), s.resolution_m, cfg)
+        assert kstrongest_mse_of(s.power, sel_raw, np.zeros_like(m), empty) == float(np.mean(a.astype(float) ** 2))

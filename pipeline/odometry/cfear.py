@@ -29,7 +29,7 @@ import numpy as np
 
 from pipeline.io.radar_png import RadarScan
 from pipeline.odometry import se2
-from pipeline.odometry.kstrongest import FilteredPoints, kstrongest_points
+from pipeline.odometry.kstrongest import FilteredPoints, kstrongest_points, kstrongest_with_counts, min_bin_for
 from pipeline.odometry.registration import Keyframe, RegistrationConfig, make_keyframe, register
 from pipeline.odometry.surfels import Surfels, compute_surfels, neighbourhoods
 
@@ -83,6 +83,23 @@ def saturated_rows(power: np.ndarray, z_min: float, row_fraction: float) -> np.n
     return counts > row_fraction * power.shape[1]
 
 
+@dataclass(frozen=True)
+class ScanSelection:
+    """What CFEAR-3 takes from a scan's power before any odometry state: the k strongest bins (``rows``,
+    ``cols``; no row mask applied) and the saturated azimuths ``saturated`` [A]. Variants fed the same power
+    may share one (``pipeline.odometry.lockstep``); it is exactly what :meth:`CfearOdometry.step` computes."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    saturated: np.ndarray
+
+
+def select_returns(power: np.ndarray, resolution_m: float, cfg: CfearConfig) -> ScanSelection:
+    """The :class:`ScanSelection` of ``power`` [A, R] (bins of ``resolution_m``) under ``cfg``."""
+    rows, cols, above = kstrongest_with_counts(power, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, resolution_m))
+    return ScanSelection(rows, cols, above > cfg.saturated_row_fraction * power.shape[1])  # as saturated_rows
+
+
 def motion_compensate(xy_m: np.ndarray, dt_s: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     """Points measured at times ``dt_s`` [N] after the scan time, expressed in the frame at the scan time.
 
@@ -116,17 +133,19 @@ class CfearOdometry:
         self.log: list[StepInfo] = []
 
     # ------------------------------------------------------------------ helpers
-    def _points(self, scan: RadarScan, info: StepInfo) -> FilteredPoints | None:
+    def _points(self, scan: RadarScan, info: StepInfo, sel: ScanSelection | None = None) -> FilteredPoints | None:
         """k strongest returns of the usable azimuths, or None (degraded) if there are none."""
         cfg = self.cfg
         t0 = time.perf_counter()
-        sat = saturated_rows(scan.power, cfg.z_min, cfg.saturated_row_fraction)
+        if sel is None:
+            sel = select_returns(scan.power, scan.resolution_m, cfg)
+        sat = sel.saturated
         rows_ok = np.asarray(scan.valid, bool) & ~sat
         pts = None
         if sat.mean() > cfg.saturated_scan_fraction:
             info.degraded, info.reason = True, f"saturated ({int(sat.sum())} of {len(sat)} azimuths)"
         else:
-            pts = kstrongest_points(scan, cfg.k, cfg.z_min, cfg.min_range_m, row_mask=rows_ok)
+            pts = kstrongest_points(scan, cfg.k, cfg.z_min, cfg.min_range_m, row_mask=rows_ok, indices=(sel.rows, sel.cols))
             info.points = len(pts)
             if len(pts) == 0:
                 info.degraded, info.reason, pts = True, f"no returns above z_min={cfg.z_min:g}", None
@@ -183,11 +202,13 @@ class CfearOdometry:
         return ""
 
     # ------------------------------------------------------------------ the loop
-    def step(self, scan: RadarScan, prior: float | None = None) -> np.ndarray:
-        """Process the next scan; returns T_world_radar (4x4) at the scan's file-name time."""
+    def step(self, scan: RadarScan, prior: float | None = None, selection: ScanSelection | None = None) -> np.ndarray:
+        """Process the next scan; returns T_world_radar (4x4) at the scan's file-name time.
+
+        ``selection``: ``select_returns(scan.power, scan.resolution_m, cfg)`` when already computed."""
         cfg = self.cfg
         info = StepInfo(t_us=int(scan.t_us))
-        pts = self._points(scan, info)
+        pts = self._points(scan, info, selection)
         if self.last_t_us is None:
             s = None if pts is None else self._surfels(pts, scan.t_us, np.zeros(3), info)
             if s is not None:

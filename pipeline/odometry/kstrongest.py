@@ -65,27 +65,67 @@ def _kstrongest_argpartition(p: np.ndarray, k: int, z_min: float) -> tuple[np.nd
     return rows[order], cols[order]
 
 
-def _kstrongest_uint8(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
+def _candidates_uint8(p: np.ndarray, z_min: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rows, cols, values) of the bins of uint8 ``p`` [A, R] above ``z_min``, sorted by (row, bin)."""
     a_n, r_n = p.shape
-    p = np.ascontiguousarray(p)
-    flat = p.reshape(-1)
-    cand = np.flatnonzero(flat > z_min)  # row-major: sorted by (row, bin)
-    hist = np.bincount(cand // r_n * 256 + flat[cand], minlength=a_n * 256).reshape(a_n, 256)
-    at_least = np.cumsum(hist[:, ::-1], axis=1)[:, ::-1]  # [A, 256]: bins with value >= v
+    flat = np.ascontiguousarray(p).reshape(-1)
+    thr = np.floor(z_min)  # for integers, p > z_min is p > floor(z_min): compared as uint8, 5x faster
+    if thr >= 255:
+        cand = np.zeros(0, np.int64)
+    elif thr < 0:
+        cand = np.arange(flat.size)
+    else:
+        cand = np.flatnonzero(flat > np.uint8(thr))
+    rows = cand // r_n
+    return rows, cand - rows * r_n, flat[cand]
+
+
+def _kstrongest_uint8(p: np.ndarray, k: int, z_min: float) -> tuple[np.ndarray, np.ndarray]:
+    rows, cols, values = _candidates_uint8(p, z_min)
+    return kstrongest_of_candidates(rows, cols, values, p.shape[0], k)
+
+
+def kstrongest_with_counts(
+    power: np.ndarray, k: int, z_min: float, min_bin: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``kstrongest_indices(power, k, z_min, min_bin)`` and, per row [A], how many bins of the whole row
+    (``min_bin`` ignored) exceed ``z_min``; for uint8 power both from one pass over the image."""
+    p = np.asarray(power)
+    if p.dtype != np.uint8 or k <= 0 or p.shape[0] == 0 or p.shape[1] <= min_bin:
+        rows, cols = kstrongest_indices(p, k, z_min, min_bin)
+        return rows, cols, np.add.reduce((p > z_min).view(np.uint8), axis=1, dtype=np.int32)
+    r, c, v = _candidates_uint8(p, z_min)
+    counts = np.bincount(r, minlength=p.shape[0])
+    if min_bin > 0:
+        near = c >= min_bin
+        r, c, v = r[near], c[near], v[near]
+    rows, cols = kstrongest_of_candidates(r, c, v, p.shape[0], k)
+    return rows, cols, counts
+
+
+def kstrongest_of_candidates(
+    rows: np.ndarray, cols: np.ndarray, values: np.ndarray, num_rows: int, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The k largest ``values`` (uint8) of each row among candidate bins sorted by (row, bin), ties broken
+    towards the nearer bin: (rows, cols) of the kept ones, in the same order.
+
+    Every kept bin is a candidate (the k-th largest value of a row with k candidates is itself one), so
+    the selection only looks at the candidates: a per-row histogram of their values gives each row's
+    threshold ``tau`` (the k-th largest; -1 with fewer than k candidates, which keeps them all)."""
+    hist = np.bincount(rows * 256 + values, minlength=num_rows * 256).reshape(num_rows, 256)
+    at_least = np.cumsum(hist[:, ::-1], axis=1)[:, ::-1]  # [A, 256]: candidates with value >= v
     tau = np.count_nonzero(at_least >= k, axis=1) - 1  # per row: the k-th largest value (-1: fewer than k)
-    above = np.where(tau >= 0, at_least[np.arange(a_n), np.clip(tau + 1, 0, 255)] * (tau < 255), 0)
+    above = np.where(tau >= 0, at_least[np.arange(num_rows), np.clip(tau + 1, 0, 255)] * (tau < 255), 0)
     need = k - above  # ties at tau to take, nearest bins first
-    full = tau >= 0
-    # on the image, not the candidates: every bin above tau (above z_min in rows with fewer than k) ...
-    keep = p > np.where(full, tau, np.floor(z_min)).astype(np.int16)[:, None]
-    # ... and the first `need` bins equal to tau of each row
-    tie = np.flatnonzero(p == np.where(full, tau, -1).astype(np.int16)[:, None])
+    t = tau[rows]
+    v = values.astype(np.int16)
+    keep = v > t
+    tie = np.flatnonzero(v == t)  # t is -1 in rows with fewer than k: never a tie there
     if len(tie):
-        t_rows = tie // r_n
-        rank = np.arange(1, len(tie) + 1) - np.searchsorted(t_rows, np.arange(a_n))[t_rows]
-        keep.reshape(-1)[tie[rank <= need[t_rows]]] = True
-    idx = np.flatnonzero(keep)
-    return idx // r_n, idx % r_n
+        t_rows = rows[tie]
+        rank = np.arange(1, len(tie) + 1) - np.searchsorted(t_rows, np.arange(num_rows))[t_rows]
+        keep[tie[rank <= need[t_rows]]] = True
+    return rows[keep], cols[keep]
 
 
 def min_bin_for(min_range_m: float, resolution_m: float) -> int:
@@ -93,9 +133,13 @@ def min_bin_for(min_range_m: float, resolution_m: float) -> int:
     return max(0, int(np.ceil(min_range_m / resolution_m - 0.5))) if min_range_m > 0 else 0
 
 
-def kstrongest_image(power: np.ndarray, k: int, z_min: float, min_bin: int = 0) -> np.ndarray:
-    """[A, R] copy of ``power`` keeping only the k strongest bins above ``z_min`` per azimuth (rest 0)."""
-    rows, cols = kstrongest_indices(power, k, z_min, min_bin)
+def kstrongest_image(
+    power: np.ndarray, k: int, z_min: float, min_bin: int = 0, indices: tuple[np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
+    """[A, R] copy of ``power`` keeping only the k strongest bins above ``z_min`` per azimuth (rest 0).
+
+    ``indices``: ``kstrongest_indices(power, k, z_min, min_bin)`` when already computed."""
+    rows, cols = kstrongest_indices(power, k, z_min, min_bin) if indices is None else indices
     out = np.zeros_like(power)
     out[rows, cols] = power[rows, cols]
     return out
@@ -108,13 +152,22 @@ def kstrongest_points(
     min_range_m: float = 0.0,
     power: np.ndarray | None = None,
     row_mask: np.ndarray | None = None,
+    indices: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> FilteredPoints:
     """k strongest returns of ``scan`` (or of ``power`` [A, R], e.g. a masked copy) as radar-frame points.
 
-    ``row_mask`` [A] bool drops whole azimuths (invalid or saturated rows).
+    ``row_mask`` [A] bool drops whole azimuths (invalid or saturated rows). ``indices``: the selection
+    ``kstrongest_indices(pw, k, z_min, min_bin_for(min_range_m, resolution))`` (no row mask) when already
+    computed, e.g. shared by variants that read the same power.
     """
     pw = scan.power if power is None else power
-    rows, cols = kstrongest_indices(pw, k, z_min, min_bin_for(min_range_m, scan.resolution_m), row_mask)
+    if indices is None:
+        rows, cols = kstrongest_indices(pw, k, z_min, min_bin_for(min_range_m, scan.resolution_m), row_mask)
+    else:
+        rows, cols = indices
+        if row_mask is not None:
+            keep = np.asarray(row_mask, bool)[rows]
+            rows, cols = rows[keep], cols[keep]
     r = (cols + 0.5) * scan.resolution_m
     az = scan.azimuth_rad[rows]
     xy = np.stack([r * np.cos(az), r * np.sin(az)], axis=1)

@@ -2,8 +2,9 @@
 
 A variant (``pipeline.odometry.variants``) runs CFEAR-3 on the raw radar or on a masked copy of it
 (``source``), with or without the gyro prior. Variants are independent: :func:`run_variants` keeps one
-``CfearOdometry`` per variant, reads each source's power once per scan (shared by ``<mask>`` and
-``<mask>_imu``) and, for the masked sources, the k-strongest MSE against the raw scan once per scan.
+``CfearOdometry`` per variant, reads each source's power and selects its k strongest returns once per scan
+(shared by ``<mask>`` and ``<mask>_imu``) and, for the masked sources, the k-strongest MSE against the raw
+scan once per scan.
 Each variant's result is exactly what a run of that variant alone gives.
 """
 
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.io.radar_png import RadarScan
-from pipeline.odometry.cfear import CfearConfig, CfearOdometry, StepInfo
+from pipeline.odometry.cfear import CfearConfig, CfearOdometry, ScanSelection, StepInfo, select_returns
 from pipeline.odometry.kstrongest import kstrongest_image, min_bin_for
 from pipeline.odometry.variants import Variant
 
@@ -38,10 +39,26 @@ def kstrongest_mse(raw_kept: np.ndarray, masked: np.ndarray, cfg: CfearConfig, r
     """Mean squared difference between ``raw_kept`` (k-strongest image of the raw scan) and that of ``masked``.
 
     In integers: every square and partial sum is an integer below 2**53, so this equals the float64 mean exactly.
+    The reference of :func:`kstrongest_mse_of`, which ``run_variants`` uses.
     """
     b = kstrongest_image(masked, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, resolution_m))
     d = raw_kept.astype(np.int32) - b
     return float(np.square(d).sum(dtype=np.int64) / d.size)
+
+
+def kstrongest_mse_of(raw: np.ndarray, raw_sel: ScanSelection, masked: np.ndarray, masked_sel: ScanSelection) -> float:
+    """:func:`kstrongest_mse` from the two selections, without building either image: the squared differences
+    sum to sum(raw^2) + sum(masked^2) - 2 sum(raw * masked) over the kept bins (the product only where both
+    kept a bin), in int64, divided by the image size as there: the same float."""
+    width = raw.shape[1]
+    ri = raw_sel.rows * width + raw_sel.cols  # sorted: selections are in (row, bin) order
+    mi = masked_sel.rows * width + masked_sel.cols
+    rv = raw.reshape(-1)[ri].astype(np.int64)
+    mv = masked.reshape(-1)[mi].astype(np.int64)
+    pos = np.minimum(np.searchsorted(ri, mi), max(len(ri) - 1, 0))
+    both = (ri[pos] == mi) if len(ri) else np.zeros(len(mi), bool)
+    total = int(rv @ rv) + int(mv @ mv) - 2 * int(rv[pos[both]] @ mv[both])
+    return float(total / raw.size)
 
 
 def run_variants(
@@ -70,16 +87,17 @@ def run_variants(
     mse: dict[str, list[float]] = {s: [] for s in sources}
     t_us: list[int] = []
     for i, scan in enumerate(tqdm(scans, disable=not progress, desc="odometry", unit="scan")):
+        # each source's power is read and its returns selected once per scan, for every variant fed it
         fed = {"raw": scan}
-        if sources:
-            raw_kept = kstrongest_image(scan.power, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, scan.resolution_m))
-            for s in sources:
-                power = masked_power(s, scan)
-                mse[s].append(kstrongest_mse(raw_kept, power, cfg, scan.resolution_m))
-                fed[s] = dataclasses.replace(scan, power=power)
+        sel = {"raw": select_returns(scan.power, scan.resolution_m, cfg)}
+        for s in sources:
+            power = masked_power(s, scan)
+            sel[s] = select_returns(power, scan.resolution_m, cfg)
+            mse[s].append(kstrongest_mse_of(scan.power, sel["raw"], power, sel[s]))
+            fed[s] = dataclasses.replace(scan, power=power)
         prior = None if priors is None or not np.isfinite(priors[i]) else float(priors[i])
         for v in variants:
-            poses[v.name].append(odos[v.name].step(fed[v.source], prior if v.imu else None))
+            poses[v.name].append(odos[v.name].step(fed[v.source], prior if v.imu else None, sel[v.source]))
         t_us.append(int(scan.t_us))
     t = np.asarray(t_us, np.int64)
     return {

@@ -79,31 +79,57 @@ def robust_cost(e: np.ndarray, loss: str, scale: float) -> np.ndarray:
     return 0.5 * a * a
 
 
+@dataclass
+class _Targets:
+    """Every keyframe's surface points concatenated (keyframe order), and where each keyframe's start."""
+
+    mean_m: np.ndarray
+    normal: np.ndarray
+    cov_m2: np.ndarray
+    start: np.ndarray  # [K] index of each keyframe's first point
+
+    @classmethod
+    def of(cls, keyframes: list[Keyframe]) -> _Targets:
+        sizes = [len(kf.surfels.mean_m) for kf in keyframes]
+        cat = lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape)  # noqa: E731
+        return cls(
+            cat([kf.surfels.mean_m for kf in keyframes], (0, 2)),
+            cat([kf.surfels.normal for kf in keyframes], (0, 2)),
+            cat([kf.surfels.cov_m2 for kf in keyframes], (0, 2, 2)),
+            np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if sizes else np.zeros(0, np.int64),
+        )
+
+
 def _associate(
-    src: Surfels, keyframes: list[Keyframe], pose: np.ndarray, radius: float, cos_max: float
+    src: Surfels,
+    keyframes: list[Keyframe],
+    pose: np.ndarray,
+    radius: float,
+    cos_max: float,
+    targets: _Targets | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Source indices and target means, normals, covariances of every accepted pair."""
+    """Source indices and target means, normals, covariances of every accepted pair, keyframe by keyframe.
+
+    Each keyframe's tree is queried on its own (nearest neighbour per keyframe); the gating then runs once
+    over all keyframes' answers (``targets``: ``_Targets.of(keyframes)``, built once per registration)."""
+    if not keyframes:
+        return np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2))
+    tg = _Targets.of(keyframes) if targets is None else targets
     c, s = np.cos(pose[2]), np.sin(pose[2])
     R = np.array([[c, -s], [s, c]])
     p_w = src.mean_m @ R.T + pose[:2]
     n_w = src.normal @ R.T
-    si, mu, nt, cov = [], [], [], []
-    for kf in keyframes:
-        d, j = kf.tree.query(p_w, k=1, distance_upper_bound=radius)
-        ok = np.isfinite(d)
-        if not ok.any():
-            continue
-        idx = np.flatnonzero(ok)
-        jj = j[ok]
-        agree = np.abs(np.sum(n_w[idx] * kf.surfels.normal[jj], axis=1)) >= cos_max
-        idx, jj = idx[agree], jj[agree]
-        si.append(idx)
-        mu.append(kf.surfels.mean_m[jj])
-        nt.append(kf.surfels.normal[jj])
-        cov.append(kf.surfels.cov_m2[jj])
-    if not si:
-        return np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2))
-    return np.concatenate(si), np.concatenate(mu), np.concatenate(nt), np.concatenate(cov)
+    n = len(p_w)
+    d = np.empty((len(keyframes), n))
+    j = np.empty((len(keyframes), n), np.int64)
+    for k, kf in enumerate(keyframes):
+        d[k], j[k] = kf.tree.query(p_w, k=1, distance_upper_bound=radius)
+    flat = np.flatnonzero(np.isfinite(d))  # keyframe-major, source order within a keyframe
+    idx = flat % n
+    jj = j.reshape(-1)[flat] + tg.start[flat // n]
+    agree = np.abs(np.sum(n_w[idx] * tg.normal[jj], axis=1)) >= cos_max
+    idx, jj = idx[agree], jj[agree]
+    return idx, tg.mean_m[jj], tg.normal[jj], tg.cov_m2[jj]
 
 
 class _Problem:
@@ -181,10 +207,11 @@ def register(
     pose = np.asarray(initial_pose, float).copy()
     cos_max = float(np.cos(np.deg2rad(cfg.max_normal_angle_deg)))
     n_corr, cost, converged, rounds = 0, float("nan"), False, 0
+    targets = _Targets.of(keyframes)
     for rnd in range(cfg.max_rounds):
         rounds = rnd + 1
         radius = cfg.radius_first_m if rnd < first_rounds else cfg.radius_m
-        si, mu, nt, cov = _associate(source, keyframes, pose, radius, cos_max)
+        si, mu, nt, cov = _associate(source, keyframes, pose, radius, cos_max, targets)
         n_corr = len(si)
         if n_corr < cfg.min_correspondences:
             return RegistrationResult(pose, n_corr, rounds, False, float("nan"))

@@ -8,7 +8,7 @@ import numpy as np
 
 from pipeline.radarseg import CLASSES
 from pipeline.radarseg.bev import PolarGrid, unpool_range
-from pipeline.radarseg.metrics import IoUAccumulator
+from pipeline.radarseg.metrics import IoUAccumulator, iou_counts
 
 GT_BITS = (1, 2, 4)  # groundtruth/radar bitmask: vehicle, vegetation, building
 
@@ -45,10 +45,14 @@ class SequenceEvaluation:
         R = gt_bitmask.shape[1]
         gt = gt_channels(gt_bitmask)
         pred_raw = unpool_range(pred, grid.range_pool, R)
-        inside = ((np.arange(R) + 0.5) * grid.resolution_m < grid.max_range_m)[None, :].repeat(gt.shape[1], 0)
-        self.acc["gt_inside"].add(pred_raw, gt, inside)
-        self.acc["gt_beyond"].add(pred_raw, gt, ~inside)
-        self.acc["gt_all"].add(pred_raw, gt)
+        # bins whose centre lies inside LiDAR range form a prefix of the range axis: split by slicing
+        n_in = int(np.count_nonzero((np.arange(R) + 0.5) * grid.resolution_m < grid.max_range_m))
+        inside = iou_counts(pred_raw[..., :n_in], gt[..., :n_in])
+        beyond = iou_counts(pred_raw[..., n_in:], gt[..., n_in:])
+        self.acc["gt_inside"].add_counts(*inside)
+        self.acc["gt_beyond"].add_counts(*beyond)
+        # inside and beyond are disjoint and cover every bin: the whole range's counts are their sum
+        self.acc["gt_all"].add_counts(*(a + b for a, b in zip(inside, beyond, strict=True)))
         self.acc["labels_vs_gt"].add(
             unpool_range(labels.astype(bool), grid.range_pool, R),
             gt,
