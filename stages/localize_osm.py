@@ -1,7 +1,9 @@
 """radseg localize_osm: localization of one test sequence against the OSM wall map, for its variants.
 
-One DVC stage per test sequence runs every ``localization.variants`` in one process (``--variant``
-picks some, for a quick look); each variant's outputs are its own files.
+One DVC stage per test sequence runs every ``localization.variants`` (``--variant`` picks some, for a quick
+look); each variant's outputs are its own files. Variants that read the same features (peaks of the raw
+radar, or of the building radar) run in one process that decodes each scan and finds its peaks once;
+the groups run in ``compute.workers`` processes.
 
 Reads the wall map ``<build_map.out_dir>/<seq>.npz`` (``build_map``), the odometry
 ``<localization.odometry_dir>/<odometry variant>/<seq>.txt``, the radar scans (peak features) or
@@ -66,22 +68,57 @@ def main(
     if not names:
         raise ConfigError(f"{params}: localization.variants is empty: nothing to localize")
     inputs = {name: _inputs(cfg, sequence, name) for name in names}  # all checked before the first variant writes
-    workers = min(cfg.compute.resolved(), len(names))
+    groups = feature_groups(p, names)
+    workers = min(cfg.compute.resolved(), len(groups))
     if workers <= 1:
-        for name in names:
-            _localize_one(cfg, sequence, name, inputs[name])
+        for group in groups:
+            _localize_group(cfg, sequence, group, inputs)
         return
-    del inputs  # each worker process opens its variant's inputs itself
+    del inputs  # each worker process opens its variants' inputs itself
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:  # one variant per process
-        list(pool.map(_localize_worker, [str(params)] * len(names), [sequence] * len(names), names))
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:  # one feature group per process
+        list(pool.map(_localize_worker, [str(params)] * len(groups), [sequence] * len(groups), groups))
 
 
-def _localize_worker(params_path: str, sequence: str, variant: str) -> None:
+class SharedFeatures:
+    """``features(i, flip)`` of one feature source, computed once per scan for all the variants that read it
+    (each call returns its own copy: the localizer keeps the points in its scan stack)."""
+
+    def __init__(self, source):
+        self.source, self.cache = source, {}
+
+    def __call__(self, i: int, flip: float):
+        if (i, flip) not in self.cache:
+            self.cache[(i, flip)] = self.source(i, flip)
+        return self.cache[(i, flip)].copy()
+
+
+def feature_groups(p, names: list[str]) -> list[list[str]]:
+    """``names`` grouped by the features they read (peaks of the raw radar, of the building radar, none),
+    heaviest groups first: a group's scans are decoded and their peaks found once for all its variants."""
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(p.definitions[name].features, []).append(name)
+    return sorted(groups.values(), key=lambda g: (p.definitions[g[0]].features == "none", -len(g)))
+
+
+def _localize_worker(params_path: str, sequence: str, names: list[str]) -> None:
     setup_logging()
-    _localize_one(load_params(params_path), sequence, variant)
+    _localize_group(load_params(params_path), sequence, names)
+
+
+def _localize_group(cfg, sequence: str, names: list[str], inputs: dict | None = None) -> None:
+    """Localize with each variant of ``names`` (one feature kind), the features of each scan computed once."""
+    p = cfg.localization
+    features = None
+    for name in names:
+        var = p.definitions[name]
+        got = inputs[name] if inputs is not None else _inputs(cfg, sequence, name)
+        if var.features != "none" and features is None:
+            features = SharedFeatures(feature_source(got[0], var, p, Path(cfg.data.work_dir), sequence))
+        _localize_one(cfg, sequence, name, got, features)
 
 
 def _inputs(cfg, sequence: str, variant: str):
@@ -111,8 +148,9 @@ def _inputs(cfg, sequence: str, variant: str):
     return seq, times, walls, T_odom, T0
 
 
-def _localize_one(cfg, sequence: str, variant: str, inputs=None) -> None:
-    """Localize with one variant; ``inputs`` is what ``_inputs`` returned for it (opened here when None)."""
+def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) -> None:
+    """Localize with one variant; ``inputs`` is what ``_inputs`` returned for it (opened here when None),
+    ``features`` its ``feature_source`` (made here when None; shared by the variants of one feature kind)."""
     import time
 
     from pipeline.atomic import write_text_atomic
@@ -122,7 +160,9 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None) -> None:
     p = cfg.localization
     var = p.definitions[variant]
     seq, times, walls, T_odom, T0 = inputs if inputs is not None else _inputs(cfg, sequence, variant)
-    feats = feature_source(seq, var, p, Path(cfg.data.work_dir), sequence) if var.features != "none" else None
+    feats = None
+    if var.features != "none":
+        feats = features or feature_source(seq, var, p, Path(cfg.data.work_dir), sequence)
 
     t0 = time.perf_counter()
     T, logs = localize(walls, p, var, T0, times, T_odom, feats)
