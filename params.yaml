@@ -18,8 +18,8 @@ data:
 
 compute:                     # not a DVC param of any stage: results are identical for any value (a test checks)
   workers: 0                 # processes for the per-scan loops of label_lidar, refine_labels, evaluate_labels,
-                             # evaluate_segmentation and localize_osm (0: every core); segment_ground runs its scans in
-                             # order in one process (Patchwork++ carries state from scan to scan)
+                             # segment_radar, evaluate_segmentation and localize_osm (0: every core); segment_ground
+                             # runs its scans in order in one process (Patchwork++ carries state from scan to scan)
 
 simulate:
   world_seed: 7              # seed of the city (streets, buildings, trees, furniture); one city for all drives
@@ -334,7 +334,8 @@ segment_radar:
   window_bins: 424           # sliding window along range (pooled bins), over the whole range (840 = 2 windows)
   overlap: 0.02              # fraction of each window shared with the next (blended; 8 bins at 424)
   batch: 8                   # windows per forward pass
-  threads: 0                 # torch threads; 0 = all cores
+  threads: 0                 # torch threads per process (compute.workers processes, one shard of 16 scans per task);
+                             # 0 = cores / processes. Results do not depend on either (a test checks)
   precision: float32         # float32 (as trained; TorchScript-frozen) | bfloat16 (CPU autocast: faster on CPUs with
                              # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr

@@ -3,6 +3,11 @@
 Writes ``t_us`` [S], ``prob`` [S, 3, A, R'] uint8 (probability * 255, pooled grid) and, at the raw
 radar resolution, ``masked/<variant>`` [S, A, R] uint8: the radar power with every bin zeroed
 whose predicted classes are not among the variant's (what odometry reads).
+
+With ``compute.workers`` above one, the scans run in that many processes (``segment_radar.threads`` torch
+threads each; 0: cores / processes), one shard of scans per task, each process writing its own shards of
+the store: on two cores two single-threaded networks go faster than one on two threads. A scan's result
+does not depend on the process or thread count (a test checks).
 """
 
 from __future__ import annotations
@@ -15,28 +20,17 @@ import typer
 
 from stages.common import DEFAULT_PARAMS, cli_errors, load_params, save_resolved
 
+_W: dict = {}  # one worker process's segmenter, sequence and output arrays
 
-@cli_errors
-def main(
-    sequence: Annotated[str, typer.Option(help="sequence name (a folder under data.raw_dir)")],
-    params_path: Annotated[Path, typer.Option("--params", help="params file")] = DEFAULT_PARAMS,
-    model_dir: Annotated[Path, typer.Option(help="trained model folder")] = Path("data/models/unet"),
-) -> None:
-    """Segment every radar scan of a sequence over its whole range."""
-    import numpy as np
-    import torch
-    from tqdm import tqdm
 
+def _segmenter(params_path: Path, model_dir: Path):
+    """(params, RadarSegmenter, model) from the params file and the trained model folder."""
     from pipeline.errors import ConfigError
-    from pipeline.io.sequence import open_sequence
-    from pipeline.radarseg.pipelining import BatchWriter, prefetch
     from pipeline.radarseg.segment import RadarSegmenter
     from pipeline.radarseg.train import load_model
-    from pipeline.store import atomic_store, create_dense
 
     params = load_params(params_path)
     cfg = params.segment_radar
-    torch.set_num_threads(cfg.threads or (os.cpu_count() or 1))
     model, payload = load_model(model_dir / "model.pt")
     try:
         seg = RadarSegmenter(
@@ -52,6 +46,57 @@ def main(
         )
     except ValueError as exc:
         raise ConfigError(f"{params_path}: segment_radar: {exc}") from None
+    return params, seg, model
+
+
+def _init(params_path: str, model_dir: str, sequence: str, store: str, threads: int) -> None:
+    import torch
+    import zarr
+
+    from pipeline.io.sequence import open_sequence
+
+    torch.set_num_threads(threads)
+    params, seg, _ = _segmenter(Path(params_path), Path(model_dir))
+    g = zarr.open_group(store, mode="r+")
+    arrays = {"prob": g["prob"], **{f"masked/{v}": g["masked"][v] for v in params.segment_radar.variants}}
+    _W.update(seg=seg, seq=open_sequence(Path(params.data.raw_dir) / sequence, params.data.dataset), arrays=arrays)
+
+
+def _shard(bounds: tuple[int, int]) -> int:
+    """Segment scans [a, b) (whole shards of the store) and write them; returns how many."""
+    import numpy as np
+
+    a, b = bounds
+    seg, seq, arrays = _W["seg"], _W["seq"], _W["arrays"]
+    out: dict[str, list] = {k: [] for k in arrays}
+    for i in range(a, b):
+        prob_u8, images = seg.segment(seq.radar(i).power)
+        out["prob"].append(prob_u8)
+        for v, img in images.items():
+            out[f"masked/{v}"].append(img)
+    for k, v in out.items():
+        arrays[k][a:b] = np.stack(v)
+    return b - a
+
+
+@cli_errors
+def main(
+    sequence: Annotated[str, typer.Option(help="sequence name (a folder under data.raw_dir)")],
+    params_path: Annotated[Path, typer.Option("--params", help="params file")] = DEFAULT_PARAMS,
+    model_dir: Annotated[Path, typer.Option(help="trained model folder")] = Path("data/models/unet"),
+) -> None:
+    """Segment every radar scan of a sequence over its whole range."""
+    import numpy as np
+    import torch
+    from tqdm import tqdm
+
+    from pipeline.io.sequence import open_sequence
+    from pipeline.radarseg.pipelining import BatchWriter, prefetch
+    from pipeline.store import SCANS_PER_SHARD, atomic_store, create_dense
+
+    params, seg, model = _segmenter(params_path, model_dir)
+    cfg = params.segment_radar
+    cores = os.cpu_count() or 1
     seq = open_sequence(Path(params.data.raw_dir) / sequence, params.data.dataset)
     t_us = seq.radar_times_us
     first = seq.radar(0)
@@ -76,11 +121,27 @@ def main(
                 "variants": cfg.variants,
             }
         )
-        scans = prefetch(lambda i: first if i == 0 else seq.radar(i), len(t_us))
-        with BatchWriter(arrays, batch=8) as writer:
-            for i, scan in enumerate(tqdm(scans, total=len(t_us), desc=f"segment_radar {sequence}", unit="scan")):
-                prob_u8, images = seg.segment(scan.power)
-                writer.add(i, {"prob": prob_u8, **{f"masked/{v}": img for v, img in images.items()}})
+        workers = max(1, min(params.compute.resolved(), -(-len(t_us) // SCANS_PER_SHARD)))
+        desc = f"segment_radar {sequence}"
+        if workers == 1:
+            torch.set_num_threads(cfg.threads or cores)
+            scans = prefetch(lambda i: first if i == 0 else seq.radar(i), len(t_us))
+            with BatchWriter(arrays, batch=8) as writer:
+                for i, scan in enumerate(tqdm(scans, total=len(t_us), desc=desc, unit="scan")):
+                    prob_u8, images = seg.segment(scan.power)
+                    writer.add(i, {"prob": prob_u8, **{f"masked/{v}": img for v, img in images.items()}})
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            shards = [(a, min(a + SCANS_PER_SHARD, len(t_us))) for a in range(0, len(t_us), SCANS_PER_SHARD)]
+            threads = cfg.threads or max(1, cores // workers)
+            init = (str(params_path), str(model_dir), sequence, str(g.store.root), threads)
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init,
+                                     initargs=init) as pool, \
+                    tqdm(total=len(t_us), desc=f"{desc} ({workers} workers)", unit="scan") as bar:
+                for n in pool.map(_shard, shards):
+                    bar.update(n)
     save_resolved(out, data=params.data, segment_radar=cfg)
 
 

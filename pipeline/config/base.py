@@ -17,8 +17,9 @@ class ComputeParams(Section):
     """How many cores the per-scan stages use. No stage lists this section as a DVC param: the results are
     byte-identical for any number of workers (a test checks), so changing it reruns nothing."""
 
-    workers: int = Field(0, ge=0, le=256, description="processes for the per-scan loops of segment_ground, "
-                         "label_lidar, refine_labels, evaluate_labels and localize_osm (0: every core)")
+    workers: int = Field(0, ge=0, le=256, description="processes for the per-scan loops of label_lidar, "
+                         "refine_labels, evaluate_labels, segment_radar, evaluate_segmentation and localize_osm "
+                         "(0: every core)")
 
     def resolved(self) -> int:
         import os

@@ -113,7 +113,8 @@ class SegmentRadarParams(Section):
         },
         description="masked radar image name -> classes whose bins are kept",
     )
-    threads: int = Field(0, ge=0, description="torch threads; 0 = all cores")
+    threads: int = Field(0, ge=0, description="torch threads per process (compute.workers processes); "
+                         "0 = cores / processes")
     precision: Literal["float32", "bfloat16"] = Field(
         "float32", description="network arithmetic: float32 as trained, or bfloat16 (CPU autocast; faster on CPUs "
         "with bf16 units, probabilities change by a few thousandths)")
