@@ -147,6 +147,7 @@ stages:
       - pipeline/radarseg/losses.py
       - pipeline/radarseg/sliding.py
       - pipeline/radarseg/data.py
+      - pipeline/radarseg/device.py
       - ${data.work_dir}/bev      # every sequence's BEV store; train reads those in data.train and data.val
     params:
       - data.train
@@ -167,6 +168,8 @@ stages:
         - pipeline/radarseg/segment.py
         - pipeline/radarseg/sliding.py
         - pipeline/radarseg/pipelining.py
+        - pipeline/radarseg/unet.py
+        - pipeline/radarseg/device.py
         - pipeline/store.py
         - ${data.work_dir}/manifest/${item}/radar.json
         - data/models/unet

@@ -20,6 +20,9 @@ compute:                     # not a DVC param of any stage: results are identic
   workers: 0                 # processes for the per-scan loops of label_lidar, refine_labels, evaluate_labels,
                              # segment_radar, evaluate_segmentation and localize_osm (0: every core); segment_ground
                              # runs its scans in order in one process (Patchwork++ carries state from scan to scan)
+  device: auto               # where train and segment_radar run the network: auto (CUDA when torch sees a GPU, training
+                             # in bfloat16 mixed precision there; else the CPU) | cpu | cuda. Hardware, not a result
+                             # setting: a GPU rounds differently, so its model and masks differ slightly from the CPU's
 
 simulate:
   world_seed: 7              # seed of the city (streets, buildings, trees, furniture); one city for all drives

@@ -4,7 +4,8 @@ Writes ``t_us`` [S], ``prob`` [S, 3, A, R'] uint8 (probability * 255, pooled gri
 radar resolution, ``masked/<variant>`` [S, A, R] uint8: the radar power with every bin zeroed
 whose predicted classes are not among the variant's (what odometry reads).
 
-With ``compute.workers`` above one, the scans run in that many processes (``segment_radar.threads`` torch
+The network runs on ``compute.device`` (CUDA when torch sees a GPU: then in this one process). On the CPU,
+with ``compute.workers`` above one, the scans run in that many processes (``segment_radar.threads`` torch
 threads each; 0: cores / processes), one shard of scans per task, each process writing its own shards of
 the store: on two cores two single-threaded networks go faster than one on two threads. A scan's result
 does not depend on the process or thread count (a test checks).
@@ -24,12 +25,15 @@ _W: dict = {}  # one worker process's segmenter, sequence and output arrays
 
 
 def _segmenter(params_path: Path, model_dir: Path):
-    """(params, RadarSegmenter, model) from the params file and the trained model folder."""
+    """(params, RadarSegmenter, model) from the params file and the trained model folder, the network on
+    ``compute.device``."""
     from pipeline.errors import ConfigError
+    from pipeline.radarseg.device import resolve_device
     from pipeline.radarseg.segment import RadarSegmenter
     from pipeline.radarseg.train import load_model
 
     params = load_params(params_path)
+    device = resolve_device(params.compute.device)
     cfg = params.segment_radar
     model, payload = load_model(model_dir / "model.pt")
     try:
@@ -43,6 +47,7 @@ def _segmenter(params_path: Path, model_dir: Path):
             mask_threshold=cfg.mask_threshold,
             variants=cfg.variants,
             precision=cfg.precision,
+            device=device,
         )
     except ValueError as exc:
         raise ConfigError(f"{params_path}: segment_radar: {exc}") from None
@@ -122,6 +127,8 @@ def main(
             }
         )
         workers = max(1, min(params.compute.resolved(), -(-len(t_us) // SCANS_PER_SHARD)))
+        if seg.model.device.type != "cpu":
+            workers = 1  # one process owns the GPU
         desc = f"segment_radar {sequence}"
         if workers == 1:
             torch.set_num_threads(cfg.threads or cores)

@@ -3,8 +3,9 @@
 Validates on the ``data.val`` sequences' stores (the whole training sequences train); only when
 ``data.val`` is empty on the last ``train.val_fraction`` of each training sequence (logged).
 
-Runs data-parallel under ``torchrun --nproc_per_node=N -m stages.train`` (gloo backend on CPU);
-rank 0 writes the checkpoint, the dvclive curves and the model. A rerun resumes from the last
+Runs on CUDA when torch sees a GPU (``compute.device``; bfloat16 mixed precision there), else on the CPU.
+Runs data-parallel under ``torchrun --nproc_per_node=N -m stages.train`` (gloo backend on CPU, nccl and one
+GPU per process on CUDA); rank 0 writes the checkpoint, the dvclive curves and the model. A rerun resumes from the last
 epoch checkpoint if it was written for the same configuration and data.
 """
 
@@ -55,6 +56,7 @@ def main(
     from pipeline.atomic import atomic_path
     from pipeline.errors import RadsegError
     from pipeline.radarseg.data import load_sets, open_bev
+    from pipeline.radarseg.device import resolve_device
     from pipeline.radarseg.train import TrainConfig, save_model, train
     from pipeline.radarseg.unet import UNetSpec
 
@@ -65,8 +67,13 @@ def main(
         raise RadsegError(f"{params_path}: data.train is empty: no training sequences to train on")
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
+    device = resolve_device(params.compute.device)
+    if device.type == "cuda" and world > 1:  # one GPU per process
+        device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
+        torch.cuda.set_device(device)
     if world > 1 and not dist.is_initialized():
-        dist.init_process_group("gloo")
+        dist.init_process_group("nccl" if device.type == "cuda" else "gloo")
+    log.info("training on %s%s", device, " (bfloat16 mixed precision)" if device.type == "cuda" else "")
     torch.set_num_threads(p.threads or max(1, (os.cpu_count() or 1) // world))
 
     stores = [open_bev(params.data.store("bev", s)) for s in params.data.train]
@@ -146,6 +153,7 @@ def main(
         rank=rank,
         world=world,
         max_epochs=max_epochs,
+        device=device,
     )
     if len(history) < p.epochs:
         if rank == 0:

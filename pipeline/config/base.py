@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -14,12 +15,18 @@ class Section(BaseModel):
 
 
 class ComputeParams(Section):
-    """How many cores the per-scan stages use. No stage lists this section as a DVC param: the results are
-    byte-identical for any number of workers (a test checks), so changing it reruns nothing."""
+    """How many cores the per-scan stages use, and which device runs the network. No stage lists this section
+    as a DVC param: the results are byte-identical for any number of workers (a test checks), so changing it
+    reruns nothing; ``device`` picks the hardware (see its description)."""
 
     workers: int = Field(0, ge=0, le=256, description="processes for the per-scan loops of label_lidar, "
                          "refine_labels, evaluate_labels, segment_radar, evaluate_segmentation and localize_osm "
                          "(0: every core)")
+
+    device: Literal["auto", "cpu", "cuda"] = Field(
+        "auto", description="where train and segment_radar run the network: auto = CUDA when torch sees a GPU "
+        "(training in bfloat16 mixed precision there), else the CPU. Hardware, not a result setting: a GPU's "
+        "floats round differently from the CPU's, so its model and masks differ slightly")
 
     def resolved(self) -> int:
         import os

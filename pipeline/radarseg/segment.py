@@ -11,7 +11,8 @@ from pipeline.radarseg.sliding import predict_scan
 class RadarSegmenter:
     """Sliding-window segmentation of raw polar scans, and the masked images per semantic variant.
 
-    The network runs frozen (``FrozenInference``): float32 as trained, or ``precision="bfloat16"``.
+    The network runs frozen (``FrozenInference``): float32 as trained, or ``precision="bfloat16"``, on
+    ``device`` (default the CPU).
 
     ``variants`` maps a name to the classes whose bins are kept; a class the model was not
     trained for is a ValueError.
@@ -29,10 +30,11 @@ class RadarSegmenter:
         mask_threshold: float | None = None,
         variants: dict[str, list[str]] | None = None,
         precision: str = "float32",
+        device=None,
     ):
         from pipeline.radarseg.unet import FrozenInference
 
-        self.model = FrozenInference(model, precision)
+        self.model = FrozenInference(model, precision, device)
         self.range_pool, self.window, self.overlap = int(range_pool), window_bins, overlap
         self.batch, self.threshold = batch, threshold
         self.mask_threshold = threshold if mask_threshold is None else mask_threshold

@@ -33,9 +33,12 @@ def predict_scan(
 
     ``model`` maps [B, 1, A', W] power to [B, C, A', W] logits, with A' and W multiples of
     ``model.multiple``; ``window`` must be such a multiple. Azimuths are wrapped to a multiple
-    when needed, range is zero-padded to at least one window.
+    when needed, range is zero-padded to at least one window. The windows go to the model's device
+    (``pipeline.radarseg.device.module_device``), the probabilities come back to the CPU.
     """
     import torch
+
+    from pipeline.radarseg.device import module_device
 
     m = int(getattr(model, "multiple", 1))
     if window % m:
@@ -54,14 +57,17 @@ def predict_scan(
     wsum = np.zeros(Rp, dtype=np.float32)
     was_training = model.training
     model.eval()
+    dev = module_device(model)
     with torch.inference_mode():
         xt = torch.from_numpy(x)
         for i in range(0, len(starts), batch):
             chunk = starts[i : i + batch]
             inp = torch.stack([xt[:, s : s + window] for s in chunk]).unsqueeze(1)  # [b, 1, A', W]
+            if dev.type != "cpu":
+                inp = inp.to(dev)
             if getattr(model, "channels_last", False):
                 inp = inp.contiguous(memory_format=torch.channels_last)
-            prob = torch.sigmoid(model(inp)).numpy()  # [b, C, A', W]
+            prob = torch.sigmoid(model(inp)).float().cpu().numpy()  # [b, C, A', W]; no copies on the CPU
             if acc is None:
                 acc = np.zeros((prob.shape[1], x.shape[0], Rp), dtype=np.float32)
             for s, p in zip(chunk, prob, strict=True):

@@ -170,12 +170,15 @@ def train(
     rank: int = 0,
     world: int = 1,
     max_epochs: int | None = None,
+    device=None,
 ) -> tuple[object, list[dict]]:
     """Train and return (model, history); history holds one dict of metrics per epoch.
 
     ``on_epoch(epoch, metrics)`` is called on rank 0 for every epoch, replayed ones included.
     ``max_epochs`` stops this call after that many new epochs (a job with a wall-time limit); the
     next call with the same fingerprint resumes, so ``len(history) < cfg.epochs`` means unfinished.
+    ``device`` (a ``torch.device``; default the CPU) runs the model and batches there, the forward pass under
+    ``training_autocast`` (bfloat16 on CUDA, nothing on the CPU).
     """
     import torch
 
@@ -193,8 +196,11 @@ def train(
         raise RadsegError(
             f"train.window_bins {cfg.window_bins} must be a multiple of 2**depth = {2**spec.depth}"
         )
+    from pipeline.radarseg.device import training_autocast
+
+    device = torch.device("cpu") if device is None else torch.device(device)
     torch.manual_seed(cfg.seed)
-    model = RadarUNet(spec)
+    model = RadarUNet(spec).to(device)  # before the optimiser: its state lives beside the weights
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=cfg.betas)
     history: list[dict] = []
     ckpt = checkpoint_dir / CHECKPOINT_NAME
@@ -214,7 +220,7 @@ def train(
     if world > 1:
         from torch.nn.parallel import DistributedDataParallel
 
-        net = DistributedDataParallel(model)
+        net = DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
     A, R = train_set.power.shape[1], train_set.power.shape[2]
     n_fg = int(round(cfg.batch_size * cfg.foreground_fraction))
     fg = ForegroundIndex(train_set) if n_fg else None
@@ -233,8 +239,10 @@ def train(
             win = draw_windows(rng, len(train_set), A, R, cfg.window_bins, cfg.batch_size - n_fg)
             if fg is not None:
                 win = np.concatenate([win, fg.draw(rng, n_fg, A, R, cfg.window_bins)])
-            x, y, m = make_batch(train_set, win[rank::world], cfg.window_bins)
-            logits = net(x)
+            x, y, m = (t.to(device) for t in make_batch(train_set, win[rank::world], cfg.window_bins))
+            with training_autocast(device):
+                logits = net(x)
+            logits = logits.float()  # the losses in float32 (a no-op on the CPU)
             focal = focal_loss(logits, y, m, alpha=cfg.focal_alpha, gamma=cfg.focal_gamma)
             dice = dice_loss(logits, y, m)
             loss = cfg.focal_weight * focal + cfg.dice_weight * dice  # the paper's loss: equal weights
@@ -246,8 +254,9 @@ def train(
         if world > 1:
             import torch.distributed as dist
 
+            loss_t = loss_t.to(device)  # nccl reduces device tensors
             dist.all_reduce(loss_t)
-            loss_t /= world
+            loss_t = loss_t.cpu() / world
         metrics = {
             "loss": float(loss_t[0]),
             "focal": float(loss_t[1]),
@@ -285,7 +294,10 @@ def train(
 
 def save_model(path: Path, model, spec: UNetSpec, extra: dict) -> None:
     """The deliverable: spec + weights + whatever the consumers need (grid, config)."""
-    save_checkpoint(path, {"spec": spec.to_dict(), "model": model.state_dict(), **extra})
+    state = model.state_dict()
+    if any(v.device.type != "cpu" for v in state.values()):  # a model trained on a GPU loads anywhere
+        state = {k: v.cpu() for k, v in state.items()}
+    save_checkpoint(path, {"spec": spec.to_dict(), "model": state, **extra})
 
 
 def load_model(path: str | Path, expected: UNetSpec | None = None):

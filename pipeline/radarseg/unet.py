@@ -131,10 +131,11 @@ class FrozenInference:
     model; has its ``multiple``, ``channels_last``, ``training``, ``eval()`` and ``train()``.
     """
 
-    def __init__(self, model: RadarUNet, precision: str = "float32"):
+    def __init__(self, model: RadarUNet, precision: str = "float32", device=None):
         if precision not in ("float32", "bfloat16"):
             raise ValueError(f"precision must be float32 or bfloat16, got {precision!r}")
-        self.model = prepare_for_inference(model)
+        self.device = torch.device("cpu") if device is None else torch.device(device)
+        self.model = prepare_for_inference(model).to(self.device)
         self.precision = precision
         self.multiple, self.channels_last, self.training = self.model.multiple, True, False
         self._frozen: dict[tuple[int, ...], torch.jit.ScriptModule] = {}
@@ -149,7 +150,7 @@ class FrozenInference:
 
     def __call__(self, x: torch.Tensor) -> torch.Tensor:
         if self.precision == "bfloat16":
-            with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
+            with torch.inference_mode(), torch.autocast(self.device.type, dtype=torch.bfloat16):
                 return self.model(x).float()
         key = tuple(x.shape)
         if key not in self._frozen:
