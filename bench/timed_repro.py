@@ -9,7 +9,8 @@ real data: the drives have three lengths (380, 820, 1250 m), which shows whether
 
 Writes ``results/stage_times.md`` (the table, with the command, machine and date) and, with ``--readme``,
 copies it into README.md between ``<!-- stage-times:start -->`` and ``<!-- stage-times:end -->``.
-Run: python bench/timed_repro.py [--readme] [dvc repro args...]
+Run: python bench/timed_repro.py [--readme] [--install-s S] [dvc repro args...]
+     (``--install-s``: the seconds a fresh clone's ``make install`` took, added to the total: ``make repro``)
      python bench/timed_repro.py [--readme] --from-log LOG... (the table of saved runs' output; a stage in several
      logs counts once, its last run; the total is then the sum of the stages' own wall times)
 """
@@ -60,10 +61,15 @@ def parse(lines: list[tuple[float, str]]) -> list[dict]:
     return stages
 
 
-def table(stages: list[dict], total_s: float, raw_dir: Path, cmd: str) -> str:
+def table(stages: list[dict], total_s: float, raw_dir: Path, cmd: str, install_s: float | None = None) -> str:
     km_cache: dict[str, float | None] = {}
-    out = [f"`{cmd}` on {os.cpu_count()} cores ({platform.processor() or platform.machine()}), "
-           f"{dt.date.today().isoformat()}: **{total_s / 60:.1f} min** in all.", "",
+    where = f"on {os.cpu_count()} cores ({platform.processor() or platform.machine()}), {dt.date.today().isoformat()}"
+    if install_s is None:
+        head = f"`{cmd}` {where}: **{total_s / 60:.1f} min** in all."
+    else:  # a fresh clone's make repro: the install, then the repro
+        head = (f"`make install` {install_s:.0f} s + `{cmd}` {total_s / 60:.1f} min {where}: "
+                f"**{(install_s + total_s) / 60:.1f} min** in all (make repro).")
+    out = [head, "",
            "| stage | wall s | CPU s | peak MB (workers) | s per km |", "|---|---|---|---|---|"]
     for s in stages:
         seq = s["stage"].split("@", 1)[1] if "@" in s["stage"] else None
@@ -109,7 +115,13 @@ def main() -> None:
         note = f"; not run (cached): {', '.join(skipped)}" if skipped else ""
         _write(table(stages, total, _raw_dir(), f"dvc repro, in {len(logs)} runs{note}"))
         return
-    args = [a for a in sys.argv[1:] if a != "--readme"]
+    install_s = None
+    argv = sys.argv[1:]
+    if "--install-s" in argv:  # seconds the caller's `make install` took (a fresh clone): part of the total
+        k = argv.index("--install-s")
+        install_s = float(argv[k + 1])
+        argv = argv[:k] + argv[k + 2:]
+    args = [a for a in argv if a != "--readme"]
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
     cmd = ["dvc", "repro", *args]
     t0 = time.perf_counter()
@@ -124,7 +136,7 @@ def main() -> None:
     total = time.perf_counter() - t0
     if rc != 0:
         sys.exit(f"{' '.join(cmd)} failed (exit {rc}); no table written")
-    _write(table(parse(lines), total, _raw_dir(), " ".join(cmd)))
+    _write(table(parse(lines), total, _raw_dir(), " ".join(cmd), install_s))
 
 
 if __name__ == "__main__":
