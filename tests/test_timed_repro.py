@@ -25,4 +25,5 @@ def test_resource_line_round_trips_through_the_parser(tmp_path, capsys):
     assert "| `refine_labels@s1` | 12.3 |" in text and "12 (1.00 km)" in text
     assert "`report` | (no radseg stage line)" in text and "**1.0 min**" in text
     with_install = table(stages, 60.0, tmp_path / "raw", "dvc repro", install_s=30.0)
-    assert with_install.startswith("`make install` 30 s + `dvc repro` 1.0 min") and "**1.5 min** in all (make repro)" in with_install
+    assert with_install.startswith("`make install` 30 s + `dvc repro` 1.0 min")
+    assert "**1.5 min** in all (make repro)" in with_install
