@@ -7,6 +7,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 
+from speed_table import repro_figure  # noqa: E402
 from timed_repro import parse, table  # noqa: E402
 
 from stages.common import log_resources  # noqa: E402
@@ -27,3 +28,8 @@ def test_resource_line_round_trips_through_the_parser(tmp_path, capsys):
     with_install = table(stages, 60.0, tmp_path / "raw", "dvc repro", install_s=30.0)
     assert with_install.startswith("`make install` 30 s + `dvc repro` 1.0 min")
     assert "**1.5 min** in all (make repro)" in with_install
+    # bench/speed_table.py reads the total back from the file timed_repro writes
+    (tmp_path / "times.md").write_text(with_install)
+    assert repro_figure(tmp_path / "times.md")[0] == "1.5 min (install included)"
+    (tmp_path / "times.md").write_text(text)
+    assert repro_figure(tmp_path / "times.md")[0] == "1.0 min (dvc repro only, install not included)"
