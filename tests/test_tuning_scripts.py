@@ -171,3 +171,14 @@ def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
     for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro", "tune_localization"):
         with pytest.raises(SystemExit, match="data.val is empty"):
             _script(name).main(["--params", str(tmp_path / "p.yaml")])
+
+
+def test_diag_masks_runs_on_the_val_split(val_project, capsys):
+    res = _script("diag_masks").main(["--params", str(val_project / "params.yaml"), "--model-dir",
+                                      str(val_project / "model"), "--max-scans", "24"])
+    out = capsys.readouterr().out
+    assert "only_building_imu odometry" in out and "truth, edges widened" in out, out
+    assert res["truth"]["iou"] == [1.0] and res["truth"]["kept"][0] <= 1.0
+    # the stand-in model calls every bin building: its mask is the raw radar, so is its odometry
+    assert res["network"]["drift"] == res["raw radar"]["drift"] == res["network without its misses"]["drift"]
+    assert res["network without its false positives"]["iou"] == [1.0]
