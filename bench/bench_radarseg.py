@@ -11,6 +11,7 @@ default architecture (speed does not depend on the weights).
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
@@ -34,6 +35,8 @@ def main() -> None:
     ap.add_argument("--scans", type=int, default=48, help="scans of the synthetic moving world")
     ap.add_argument("--precision", nargs="+", default=["float32", "bfloat16"],
                     help="segment_radar.precision values to time (float32 is the default)")
+    ap.add_argument("--workers", nargs="+", type=int, default=[0],
+                    help="compute.workers values to time segment_radar with (0: every core); several print the scaling")
     args = ap.parse_args()
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     with tempfile.TemporaryDirectory() as d:
@@ -66,15 +69,24 @@ def main() -> None:
         mdir.mkdir()
         save_model(mdir / "model.pt", RadarUNet(spec), spec, {"range_pool": pool, "window_bins": tp["window_bins"]})
         sp = params["segment_radar"]
+        cores = os.cpu_count() or 1
         for precision in args.precision:
-            sp["precision"] = precision
-            pfile.write_text(yaml.safe_dump(params))
-            t0 = time.perf_counter()
-            segment_radar.main(sequence=seq, params_path=pfile, model_dir=mdir)
-            dt = time.perf_counter() - t0
-            print(f"segment_radar stage, {precision}: {n / dt:.1f} full scans/s ({n} scans, width {spec.width}, depth "
-                  f"{spec.depth}, window {sp['window_bins']}, overlap {sp['overlap']}, with PNG read + 3 masked images "
-                  "+ zarr write)")
+            rates = {}
+            for w in args.workers:
+                sp["precision"] = precision
+                params["compute"]["workers"] = w
+                pfile.write_text(yaml.safe_dump(params))
+                t0 = time.perf_counter()
+                segment_radar.main(sequence=seq, params_path=pfile, model_dir=mdir)
+                rates[w] = n / (time.perf_counter() - t0)
+                who = f"all cores ({cores} workers)" if w == 0 else f"{w} worker{'s' if w > 1 else ''}"
+                print(f"segment_radar stage, {precision}, {who}: {rates[w]:.1f} full scans/s ({n} scans, width "
+                      f"{spec.width}, depth {spec.depth}, window {sp['window_bins']}, overlap {sp['overlap']}, with PNG "
+                      "read + 3 masked images + zarr write)", flush=True)
+            if len(rates) > 1:
+                lo, hi = min(rates, key=lambda w: w or cores), max(rates, key=lambda w: w or cores)
+                print(f"segment_radar, {precision}: {lo or cores} -> {hi or cores} workers speed-up "
+                      f"x{rates[hi] / rates[lo]:.2f}")
         shutil.rmtree(work, ignore_errors=True)
 
 

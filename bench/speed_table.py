@@ -7,10 +7,11 @@ their targets, each with the command that gave it.
 - no-op ``dvc repro`` and ``dvc status``: ``bench/bench_dvc_noop.py`` (needs an up-to-date pipeline);
 - odometry inside the stage, per variant per core: ``bench/bench_odometry_stage.py --scans 200``;
 - radar PNG decode: ``bench/bench_io.py`` (the default world's files as stored);
-- ``segment_radar`` on this machine's cores: ``bench/bench_radarseg.py --sequence <first test drive>``;
+- ``segment_radar`` on one worker and on every core (the scaling): ``bench/bench_radarseg.py --sequence <first
+  test drive> --workers 1 0``;
 - ``refine_labels`` on 124k-point scans: ``bench/bench_labels.py``.
 
-Takes about 5 min on 2 cores; run it on an otherwise idle machine (every figure is a wall-clock rate).
+Takes about 4 min on 2 cores; run it on an otherwise idle machine (every figure is a wall-clock rate).
 Run: python bench/speed_table.py
 """
 
@@ -36,13 +37,18 @@ BENCHES = [
     ("odometry in the stage, raw variants, per variant per core (2 workers)", ">= 40", ">= 68",
      ["bench/bench_odometry_stage.py", "--scans", "200"],
      r"raw \(2 variants\), workers 2: ([\d.]+) scans/s per variant per core", "scans/s"),
+    ("odometry, semantic variants, 1 -> 2 workers speed-up", "", "", ["bench/bench_odometry_stage.py", "--scans", "200"],
+     r"semantic: 1 -> 2 workers speed-up x([\d.]+)", "x"),
     ("radar PNG decode (default world, files as stored)", ">= 100", ">= 200", ["bench/bench_io.py"],
      r"default world, files as stored: ([\d.]+) scans/s wall", "scans/s"),
     ("`segment_radar` stage, all cores (test drive, float32)", ">= 12", ">= 16",
-     ["bench/bench_radarseg.py", "--sequence", "{test}", "--precision", "float32"],
-     r"segment_radar stage, float32: ([\d.]+) full scans/s", "scans/s"),
+     ["bench/bench_radarseg.py", "--sequence", "{test}", "--precision", "float32", "--workers", "1", "0"],
+     r"segment_radar stage, float32, all cores[^:]*: ([\d.]+) full scans/s", "scans/s"),
+    ("`segment_radar`, 1 -> all-core workers speed-up", "", "",
+     ["bench/bench_radarseg.py", "--sequence", "{test}", "--precision", "float32", "--workers", "1", "0"],
+     r"segment_radar, float32: \d+ -> \d+ workers speed-up x([\d.]+)", "x"),
     ("`render_bev` stage, end to end (test drive)", ">= 50", "",
-     ["bench/bench_radarseg.py", "--sequence", "{test}", "--precision", "float32"],
+     ["bench/bench_radarseg.py", "--sequence", "{test}", "--precision", "float32", "--workers", "1", "0"],
      r"render_bev stage: ([\d.]+) scans/s", "scans/s"),
     ("`refine_labels` on 124k-point scans (one core)", ">= 5", ">= 10", ["bench/bench_labels.py"],
      r"124137 points.*?refine_labels scope=nonground:\s+([\d.]+) scans/s", "scans/s"),
