@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from tests.radarseg_world import write_world
@@ -24,19 +25,27 @@ def _project(d: Path, workers: int) -> Path:
     return d / "params.yaml"
 
 
-def test_two_workers_write_the_same_store_as_one(tmp_path):
+@pytest.fixture
+def world(tmp_path):
+    """37 radar scans (two whole 16-scan shards and a short one) and a seeded, untrained U-Net."""
     import torch
-    import zarr
 
     from pipeline.radarseg.train import save_model
     from pipeline.radarseg.unet import RadarUNet, UNetSpec
-    from stages.segment_radar import main
 
-    # 37 scans: two whole shards and a partial one, so both processes write and one writes the short shard
     write_world(tmp_path / "data/raw" / SEQ, tmp_path / "labels.zarr", radar_scans=37, seed=5)
     torch.manual_seed(0)
     spec = UNetSpec(width=4, depth=2)
     save_model(tmp_path / "model/model.pt", RadarUNet(spec), spec, {"range_pool": 2})
+    return tmp_path
+
+
+def test_two_workers_write_the_same_store_as_one(world):
+    import zarr
+
+    from stages.segment_radar import main
+
+    tmp_path = world
     stores = {}
     for w in (1, 2):
         params = _project(tmp_path / f"w{w}", w)
@@ -49,3 +58,18 @@ def test_two_workers_write_the_same_store_as_one(tmp_path):
         np.testing.assert_array_equal(np.asarray(one[name][:]), np.asarray(two[name][:]), err_msg=name)
     assert dict(one.attrs) == dict(two.attrs)
     assert np.asarray(one["prob"][36]).any()  # the short last shard was written, not left at the fill value
+
+
+def test_a_bad_scan_in_a_worker_stops_the_stage_cleanly(world, capsys):
+    """A truncated PNG read in a worker process: exit 2, the message names the file, no store is left."""
+    from stages.segment_radar import main
+
+    bad = sorted((world / "data/raw" / SEQ / "radar").glob("*.png"))[20]  # in the second shard: a worker's
+    bad.write_bytes(bad.read_bytes()[:200])
+    params = _project(world / "bad", 2)
+    with pytest.raises(SystemExit) as exc:
+        main(sequence=SEQ, params_path=params, model_dir=world / "model")
+    err = capsys.readouterr().err.replace("\n", "")
+    assert exc.value.code == 2 and str(bad) in err, err
+    out = world / "bad" / "work" / "radar_seg"
+    assert not out.exists() or not any(out.iterdir()), list(out.iterdir())  # neither the store nor its temp folder
