@@ -6,13 +6,17 @@ data:
   work_dir: data/work        # per-sequence zarr stores written by the stages
   dataset: boreas            # boreas | oxford
   sequences:                 # every sequence the pipeline runs on (simulated ones are defined in simulate.sequences)
+    - boreas-2024-06-02-13-40
     - boreas-2024-06-03-10-15
     - boreas-2024-06-04-14-30
     - boreas-2024-06-05-09-05
     - boreas-2024-06-06-16-45
     - boreas-2024-06-07-11-20
     - boreas-2024-06-08-15-30
-  train: [boreas-2024-06-03-10-15, boreas-2024-06-04-14-30, boreas-2024-06-05-09-05]  # training split
+  train: [boreas-2024-06-02-13-40, boreas-2024-06-03-10-15, boreas-2024-06-04-14-30, boreas-2024-06-05-09-05]  # training
+                             # split: rain, clear, clear, fog. The rain drive was added when the network, trained
+                             # without rain, over-predicted vegetation in it: val IoU vehicle/vegetation/building
+                             # 0.234/0.095/0.442 -> 0.353/0.279/0.504 (python bench/eval_model.py)
   val: [boreas-2024-06-08-15-30]   # validation split: neither trained on nor reported (thresholds are chosen here)
   test: [boreas-2024-06-06-16-45, boreas-2024-06-07-11-20]    # test split (the last one in rain)
 
@@ -34,6 +38,7 @@ simulate:
   sequences:                 # one drive each: Boreas-style name (sets the timestamps), seed, length, weather
                              # (rain_rate_mm_h / snow_rate_mm_h: rain 5 mm/h, "moderate" in the AMS glossary's 2.5-7.6,
                              # and snow 1 mm/h melted by default, pipeline/sim/weather.py DEFAULT_RATES_MM_H)
+    - {name: boreas-2024-06-02-13-40, seed: 17, route_length_m: 380.0, weather: rain, traffic_density: 1.0, vegetation_density: 1.0}
     - {name: boreas-2024-06-03-10-15, seed: 11, route_length_m: 380.0, weather: clear, traffic_density: 1.0, vegetation_density: 1.0}
     - {name: boreas-2024-06-04-14-30, seed: 12, route_length_m: 380.0, weather: clear, traffic_density: 1.5, vegetation_density: 1.0}
     - {name: boreas-2024-06-05-09-05, seed: 13, route_length_m: 380.0, weather: fog, traffic_density: 0.7, vegetation_density: 1.2}
@@ -343,11 +348,11 @@ segment_radar:
                              # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr
   threshold: 0.5             # class probability above which a bin counts as that class
-  mask_threshold: 0.3        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
+  mask_threshold: 0.7        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
                              # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu --grid
-                             # mask_threshold=0.3,0.5,0.7` with the model of this commit: drift of only_building_imu
-                             # 0.1 0.2157, 0.3 0.1817, 0.5 0.1897, 0.7 0.1966 % (the model before the refinement
-                             # retune: 0.3 0.1916, 0.5 0.1890, 0.7 0.1981, 0.9 0.2088 %)
+                             # mask_threshold=0.5,0.7` (then 0.8,0.9) with the model trained with the rain drive:
+                             # drift of only_building_imu 0.3 0.2085, 0.5 0.1985, 0.7 0.1770, 0.8 0.1797, 0.9 0.1919 %
+                             # (the model trained without it: 0.1 0.2157, 0.3 0.1817, 0.5 0.1897, 0.7 0.1966 %)
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]
     vehicle_removed: [vegetation, building]
