@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import sys
 import tempfile
@@ -90,6 +91,7 @@ def masks_of(net: np.ndarray, truth: np.ndarray, inside: np.ndarray, pool: int, 
 
 
 def main(argv: list[str] | None = None) -> dict:
+    import zarr
     from PIL import Image
 
     from pipeline.io.odometry_format import write_boreas_odometry
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> dict:
     from pipeline.odometry.cfear import CfearOdometry
     from pipeline.odometry.gyro import gyro_priors
     from pipeline.odometry.kstrongest import kstrongest_indices, min_bin_for
+    from pipeline.radarseg.bev import unpool_range
     from stages.run_odometry import cfear_config
     from stages.segment_radar import main as segment_radar
 
@@ -131,8 +134,6 @@ def main(argv: list[str] | None = None) -> dict:
                 segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
             store = Path(d) / "work" / "radar_seg" / f"{s}.zarr"
             net_masked = MaskedRadar(store, "only_building")
-            import zarr
-
             g = zarr.open_group(str(store), mode="r")
             pool = int(g.attrs["range_pool"])
             classes, thr = list(g.attrs["classes"]), float(g.attrs["mask_threshold"])
@@ -140,8 +141,6 @@ def main(argv: list[str] | None = None) -> dict:
             def net_bins(i: int, shape: tuple[int, int], cls: str = "building", g=g, thr=thr, pool=pool,
                          classes=classes) -> np.ndarray:
                 """[A, R] bool: bins the network calls ``cls`` (probability stored as round(p * 255))."""
-                from pipeline.radarseg.bev import unpool_range
-
                 return unpool_range(np.asarray(g["prob"][i, classes.index(cls)]) >= thr * 255.0, pool, shape[1])
             seq = open_sequence(raw_dir / s, p.data.dataset)
             times = seq.radar_times_us
@@ -171,7 +170,7 @@ def main(argv: list[str] | None = None) -> dict:
                     union[m] += int(np.count_nonzero(mask | truth))
                     kept[m].append(float(mask[rows, cols].mean()) if len(rows) else float("nan"))
                     prior = float(priors[i]) if np.isfinite(priors[i]) else None
-                    poses[m].append(odos[m].step(_with_power(scan, power * mask), prior))
+                    poses[m].append(odos[m].step(dataclasses.replace(scan, power=power * mask), prior))
             for m in MASKS:
                 out = Path(d) / "odom" / m.replace(" ", "_").replace(",", "") / f"{s}.txt"
                 write_boreas_odometry(out, np.asarray(times[:n], np.int64), np.asarray(poses[m]))
@@ -186,12 +185,6 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{m:40s} {np.mean(r['iou']):12.3f} {np.mean(r['kept']):17.3f} {np.mean(r['drift']):9.4f}   "
               + ", ".join(f"{v:.4f}" for v in r["drift"]))
     return results
-
-
-def _with_power(scan, power):
-    import dataclasses
-
-    return dataclasses.replace(scan, power=power)
 
 
 if __name__ == "__main__":

@@ -77,16 +77,11 @@ class StepInfo:
     registration_s: float = 0.0
 
 
-def saturated_rows(power: np.ndarray, z_min: float, row_fraction: float) -> np.ndarray:
-    """[A] bool: azimuths where more than ``row_fraction`` of the bins exceed ``z_min`` (receiver streaks)."""
-    counts = np.add.reduce((power > z_min).view(np.uint8), axis=1, dtype=np.int32)  # count_nonzero, 2x faster
-    return counts > row_fraction * power.shape[1]
-
-
 @dataclass(frozen=True)
 class ScanSelection:
     """What CFEAR-3 takes from a scan's power before any odometry state: the k strongest bins (``rows``,
-    ``cols``; no row mask applied) and the saturated azimuths ``saturated`` [A]. Variants fed the same power
+    ``cols``; no row mask applied) and the saturated azimuths ``saturated`` [A]: rows where more than
+    ``saturated_row_fraction`` of the bins exceed ``z_min`` (receiver streaks). Variants fed the same power
     may share one (``pipeline.odometry.lockstep``); it is exactly what :meth:`CfearOdometry.step` computes."""
 
     rows: np.ndarray
@@ -97,7 +92,7 @@ class ScanSelection:
 def select_returns(power: np.ndarray, resolution_m: float, cfg: CfearConfig) -> ScanSelection:
     """The :class:`ScanSelection` of ``power`` [A, R] (bins of ``resolution_m``) under ``cfg``."""
     rows, cols, above = kstrongest_with_counts(power, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, resolution_m))
-    return ScanSelection(rows, cols, above > cfg.saturated_row_fraction * power.shape[1])  # as saturated_rows
+    return ScanSelection(rows, cols, above > cfg.saturated_row_fraction * power.shape[1])
 
 
 def motion_compensate(xy_m: np.ndarray, dt_s: np.ndarray, velocity: np.ndarray) -> np.ndarray:
