@@ -97,3 +97,20 @@ def test_mask_limits_the_points_and_empty_input_passes():
     assert out.shape == (0,) and stats.tested == 0
     out, _ = refine(xyz, labels, RefineConfig(), mask=np.zeros(3000, bool))
     assert np.array_equal(out, labels)
+
+
+def test_ball_blocks_give_the_tree_query_neighbourhoods():
+    """The blocked dense test finds exactly cKDTree's neighbours, each query once, however the rows are split."""
+    from pipeline.lidar.refine import ball_blocks
+
+    rng = np.random.default_rng(3)
+    xyz = np.vstack([wall(rng, 400), canopy(rng, 400), rng.uniform(-20, 20, (300, 3))])
+    queries = rng.choice(len(xyz), 350, replace=False)
+    expected = cKDTree(xyz).query_ball_point(xyz[queries], 1.3)
+    for block_m, max_rows in ((0.65, 512), (2.0, 7), (100.0, 1000)):
+        seen = np.zeros(len(queries), dtype=int)
+        for rows, cand, within in ball_blocks(xyz, queries, 1.3, block_m, max_rows):
+            seen[rows] += 1
+            for r, w in zip(rows, within, strict=True):
+                assert sorted(cand[w].tolist()) == sorted(expected[r])
+        assert np.all(seen == 1)

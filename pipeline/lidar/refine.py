@@ -15,7 +15,6 @@ depends only on positions, so evaluating every p at once gives the same result a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import chain
 
 import numpy as np
 
@@ -78,52 +77,94 @@ def aabb_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: Ref
     return out
 
 
+def _blocks(q: np.ndarray, size_m: float, max_rows: int, min_rows: int = 64) -> list[np.ndarray]:
+    """Indices of the query points [Q, 3] in compact groups: split at the median of the widest axis
+    until a group has at most ``max_rows`` points and spans at most ``size_m``, or has ``min_rows`` or
+    fewer (sparse points stay together, so a sparse scan is a few dense tests, not hundreds of tiny ones)."""
+    out, todo = [], [np.arange(len(q))]
+    while todo:
+        idx = todo.pop()
+        if idx.size == 0:
+            continue
+        ext = np.ptp(q[idx], axis=0)
+        if idx.size <= max_rows and (ext.max() <= size_m or idx.size <= min_rows):
+            out.append(idx)
+            continue
+        axis = int(np.argmax(ext))
+        order = idx[np.argsort(q[idx, axis], kind="stable")]
+        half = order.size // 2
+        todo += [order[half:], order[:half]]
+    return out
+
+
+def ball_blocks(xyz: np.ndarray, queries: np.ndarray, radius_m: float, block_m: float | None = None,
+                max_rows: int = 256):
+    """Yield (rows, cand, within) for the query points xyz[queries], a block of nearby ones at a time.
+
+    ``rows`` index ``queries``, ``cand`` index ``xyz`` and ``within`` [len(rows), len(cand)] bool
+    is |xyz[queries[rows]] - xyz[cand]| <= radius_m, computed as (dx² + dy²) + dz², which gives
+    cKDTree.query_ball_point's neighbour sets (a test compares). Candidates are the points inside the
+    block's bounding box grown by the radius: on dense lidar scans most of them are neighbours, so
+    the dense test wastes little and, unlike a tree query, builds no Python lists (3.4x faster on
+    124k-point scans, ``bench/bench_labels.py``).
+    """
+    block_m = radius_m if block_m is None else block_m
+    q = xyz[queries]
+    by_x = np.argsort(xyz[:, 0], kind="stable")
+    xs = xyz[by_x, 0]
+    r2 = radius_m * radius_m
+    for rows in _blocks(q, block_m, max_rows):
+        qq = q[rows]
+        lo, hi = qq.min(0) - radius_m, qq.max(0) + radius_m
+        cand = by_x[np.searchsorted(xs, lo[0], side="left"):np.searchsorted(xs, hi[0], side="right")]
+        pc = xyz[cand]
+        box = np.all((pc >= lo) & (pc <= hi), axis=1)
+        cand, pc = cand[box], pc[box]
+        d = qq[:, 0, None] - pc[None, :, 0]
+        d2 = d * d
+        d = qq[:, 1, None] - pc[None, :, 1]
+        d2 += d * d
+        d = qq[:, 2, None] - pc[None, :, 2]
+        d2 += d * d
+        yield rows, cand, d2 <= r2
+
+
 def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats: RefineStats) -> np.ndarray:
     """Step 2 on [N, 3] points and [N] uint8 labels; returns new labels.
 
-    The neighbourhood means and second moments of every vegetation point come from one sparse
-    product A [V, N] @ moments [N, 9]; the rows that are tested and the points they relabel are
-    picked by masks over A's column array, never by sparse row indexing (which copied A twice and
-    took a third of the step on 124k-point scans).
+    The neighbourhood means and second moments of a block of nearby vegetation points come from
+    one product within [B, C] @ moments [C, 9] (``ball_blocks``); the test runs per block and the
+    vegetation neighbours of the structured rows are relabelled.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.spatial import cKDTree
-
     out = labels.copy()
     veg = np.flatnonzero(labels == VEGETATION)
     if veg.size == 0:
         return out
-    # A [V, N]: A[q, j] = 1 where point j lies within r of vegetation point q (q itself included)
-    nbrs = cKDTree(xyz).query_ball_point(xyz[veg], cfg.radius_m, return_sorted=False)  # grouped by query: CSR order
-    count = np.fromiter(map(len, nbrs), dtype=np.int64, count=veg.size)
-    idx = np.int32 if max(len(xyz), int(count.sum())) < 2**31 else np.int64  # scipy's index dtype: no copy
-    cols = np.fromiter(chain.from_iterable(nbrs), dtype=idx, count=int(count.sum()))
-    del nbrs
-    tested = count > cfg.min_neighbours
-    stats.tested += int(tested.sum())
-    if not tested.any():
-        return out
-    indptr = np.concatenate([[0], np.cumsum(count)]).astype(idx)
-    A = csr_matrix((np.ones(cols.size), cols, indptr), shape=(veg.size, len(xyz)))
     c = xyz - xyz.mean(0)  # centred for precision
     moments = np.column_stack([c, c[:, [0, 0, 0, 1, 1, 2]] * c[:, [0, 1, 2, 1, 2, 2]]])  # [N, 9]
-    sel = np.flatnonzero(tested)
-    sums = np.asarray(A @ moments)[sel] / count[sel, None]  # per-neighbourhood means of x, y, z, xx, xy, ...
-    mean = sums[:, :3]
-    second = sums[:, [3, 4, 5, 4, 6, 7, 5, 7, 8]].reshape(-1, 3, 3)
-    cov = second - mean[:, :, None] * mean[:, None, :]
-    lam = np.clip(np.linalg.eigvalsh(cov), 0.0, None)  # ascending: lam3 <= lam2 <= lam1
-    s3, s2, s1 = np.sqrt(lam[:, 0]), np.sqrt(lam[:, 1]), np.sqrt(lam[:, 2])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        linear = s2 < cfg.linear_ratio * s1
-        planar = s3 < cfg.planar_ratio * s2
-    structured = np.zeros(veg.size, dtype=bool)
-    structured[sel] = (linear | planar) & (s1 > 0)
-    stats.structured += int(structured.sum())
-    hit = np.unique(cols[np.repeat(structured, count)])
-    hit = hit[labels[hit] == VEGETATION]
+    is_veg = labels == VEGETATION
+    hit = np.zeros(len(xyz), dtype=bool)
+    for _, cand, within in ball_blocks(xyz, veg, cfg.radius_m):
+        count = within.sum(1)
+        tested = count > cfg.min_neighbours
+        stats.tested += int(tested.sum())
+        if not tested.any():
+            continue
+        sub = within[tested]
+        sums = (sub.astype(np.float64) @ moments[cand]) / count[tested, None]  # means of x, y, z, xx, xy, ...
+        mean = sums[:, :3]
+        second = sums[:, [3, 4, 5, 4, 6, 7, 5, 7, 8]].reshape(-1, 3, 3)
+        cov = second - mean[:, :, None] * mean[:, None, :]
+        lam = np.clip(np.linalg.eigvalsh(cov), 0.0, None)  # ascending: lam3 <= lam2 <= lam1
+        s3, s2, s1 = np.sqrt(lam[:, 0]), np.sqrt(lam[:, 1]), np.sqrt(lam[:, 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            structured = ((s2 < cfg.linear_ratio * s1) | (s3 < cfg.planar_ratio * s2)) & (s1 > 0)
+        stats.structured += int(structured.sum())
+        if structured.any():
+            hit[cand[sub[structured].any(0)]] = True
+    hit &= is_veg
     out[hit] = BUILDING
-    stats.to_building += int(hit.size)
+    stats.to_building += int(hit.sum())
     return out
 
 
