@@ -38,7 +38,7 @@ def main(sequence: SequenceOpt, params: ParamsOpt = DEFAULT_PARAMS) -> None:
     info = {"sequence": sequence, "osm": str(osm), "crs": p.crs, **summary.as_dict(),
             "bounds_m": [round(b, 3) for b in walls.bounds]}
     write_text_atomic(aux / "summary.json", json.dumps(info, indent=2) + "\n")
-    save_resolved(aux, data=cfg.data, build_map=p)
+    save_resolved(aux, sequence, data=cfg.data, build_map=p)
     walls.save(p.walls_path(sequence))
     log.info("%s: %d walls of %d buildings from %s (%d party walls cut, %.1f m; %d short pieces dropped) in %.2f s",
              sequence, summary.walls, summary.buildings, osm, summary.party_walls, summary.party_wall_length_m,

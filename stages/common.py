@@ -68,10 +68,20 @@ def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
         raise ConfigError(_format_validation(path, exc, raw)) from None
 
 
-def save_resolved(out_dir: str | Path, **sections: BaseModel) -> Path:
-    """Write the resolved config of a stage as ``<out_dir>/config.json`` (atomically)."""
+SPLIT_FIELDS = ("sequences", "train", "val", "test")  # data fields a per-sequence stage does not read
+
+
+def save_resolved(out_dir: str | Path, sequence: str | None = None, **sections: BaseModel) -> Path:
+    """Write the resolved config of a stage as ``<out_dir>/config.json`` (atomically).
+
+    A per-sequence stage passes its ``sequence``: its ``data`` section then records that sequence
+    instead of the split lists, which it does not read, so a change of split leaves its output
+    byte-identical (DVC does not rerun it, and a fresh clone's store equals the kept one).
+    """
     out = Path(out_dir) / "config.json"
     payload = {name: model.model_dump(mode="json") for name, model in sections.items()}
+    if sequence is not None and "data" in payload:
+        payload["data"] = {k: v for k, v in payload["data"].items() if k not in SPLIT_FIELDS} | {"sequence": sequence}
     return write_text_atomic(out, json.dumps(payload, indent=2, sort_keys=True) + "\n")
 
 

@@ -97,7 +97,7 @@ def main(
         write_ragged(g, "label", labels)
         g.attrs["segmenter"] = cfg.segmenter
         g.attrs["taxonomy"] = seg.taxonomy
-    save_resolved(out, data=p.data, label_lidar=cfg)
+    save_resolved(out, sequence, data=p.data, label_lidar=cfg)
 
 
 if __name__ == "__main__":

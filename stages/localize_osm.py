@@ -175,7 +175,7 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
     out = Path(p.out_dir) / variant
     aux = out / sequence
     write_text_atomic(aux / "log.csv", log_rows(logs))
-    save_resolved(aux, data=cfg.data, localization=p)
+    save_resolved(aux, sequence, data=cfg.data, localization=p)
     write_boreas_odometry(out / f"{sequence}.txt", times, T)
     write_tum(out / f"{sequence}.tum", times, T)
 

@@ -95,7 +95,7 @@ def main(
         write_dense(g, "t_us", t_us)
         write_ragged(g, "label", labels)
         write_ragged(g, "keep", keeps)
-    save_resolved(out, data=p.data, refine_labels=cfg)
+    save_resolved(out, sequence, data=p.data, refine_labels=cfg)
 
 
 if __name__ == "__main__":

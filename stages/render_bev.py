@@ -58,7 +58,7 @@ def main(
             len(t_us),
             cfg.max_gap_ms,
         )
-    save_resolved(out, data=params.data, render_bev=cfg)  # bev.zarr/config.json
+    save_resolved(out, sequence, data=params.data, render_bev=cfg)  # bev.zarr/config.json
 
 
 if __name__ == "__main__":

@@ -209,7 +209,7 @@ def main(
                 json.dumps({"kstrongest_mse": float(np.mean(mse)) if mse else float("nan"), "scans": len(mse)},
                            indent=2) + "\n",
             )
-        save_resolved(aux, data=cfg.data, odometry=p)
+        save_resolved(aux, sequence, data=cfg.data, odometry=p)
         write_boreas_odometry(out_dir / f"{sequence}.txt", t_us, T)
 
 

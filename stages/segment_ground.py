@@ -82,7 +82,7 @@ def main(
         write_ragged(g, "in_radar_fov", fov)
         g.attrs["non_finite_points_dropped"] = dropped
         g.attrs["radar_max_range_m"] = float(max_range_m)
-    save_resolved(out, data=p.data, segment_ground=cfg)
+    save_resolved(out, sequence, data=p.data, segment_ground=cfg)
 
 
 if __name__ == "__main__":

@@ -149,7 +149,7 @@ def main(
                     tqdm(total=len(t_us), desc=f"{desc} ({workers} workers)", unit="scan") as bar:
                 for n in pool.map(_shard, shards):
                     bar.update(n)
-    save_resolved(out, data=params.data, segment_radar=cfg)
+    save_resolved(out, sequence, data=params.data, segment_radar=cfg)
 
 
 if __name__ == "__main__":

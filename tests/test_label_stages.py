@@ -50,7 +50,9 @@ def test_label_stages_end_to_end(tmp_path, monkeypatch, caplog):
     assert len(finite[1]) == 0 and len(ground[1]) == 0  # empty scan passes as empty
     assert ground[2].mean() > 0.95  # the flat scan is ground
     assert finite[3].sum() == 360 and not ground[3][~finite[3]].any() and not fov[3][~finite[3]].any()
-    assert (Path("data/work/ground/seq-a.zarr/config.json")).is_file()
+    # the sidecar records this stage's sequence, not the split (which it does not read)
+    data = json.loads(Path("data/work/ground/seq-a.zarr/config.json").read_text())["data"]
+    assert data["sequence"] == "seq-a" and not {"sequences", "train", "val", "test"} & data.keys()
     assert np.isclose(g.attrs["radar_max_range_m"], 2000 * 0.0596)  # max_range_m: null -> the radar's range
 
     code, out = run("label_lidar", "--sequence", "seq-a")
