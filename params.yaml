@@ -324,12 +324,17 @@ train:
   width: 8                   # channels of the first U-Net level, doubling per level
   depth: 3                   # U-Net levels (azimuths and windows must be multiples of 2**depth)
   epochs: 16                 # epochs (a checkpoint after each; a rerun resumes from the last)
-  steps_per_epoch: 100       # optimiser steps per epoch (16 x 100 steps: about 6 min on 2 cores)
+  steps_per_epoch: 100       # optimiser steps per epoch (16 x 100 steps: about 6 min on 2 cores). A bigger budget
+                             # gains little on data.val, IoU vehicle/vegetation/building (python bench/eval_model.py):
+                             # as set 0.353/0.279/0.504; epochs 32 0.365/0.294/0.518 (12 min); width 16 0.366/0.294/
+                             # 0.521 (11 min). Kept: twice the training time would take make repro past 25 min
   batch_size: 8              # range windows per step, summed over all processes
   window_bins: 64            # training window along range, in pooled bins, inside LiDAR range
   focal_weight: 1.0          # loss = focal_weight * focal + dice_weight * dice (the paper: 1 + 1; SPEC: neither
   dice_weight: 1.0           # alone works). 0 turns one off: the focal-only / dice-only ablations
-  focal_alpha: 0.25          # focal loss weight of positives (negative disables)
+  focal_alpha: 0.25          # focal loss weight of positives (negative disables). On data.val (bench/eval_model.py),
+                             # IoU vehicle/vegetation/building: 0.25 0.353/0.279/0.504, 0.5 0.341/0.282/0.510, off
+                             # 0.356/0.284/0.515; kept, as no setting moves any class by more than 0.012
   focal_gamma: 2.0           # focal loss exponent
   val_fraction: 0.15         # only while data.val is empty: last fraction of each training sequence validates
   val_scans: 8               # validation scans per epoch (evenly spaced)
@@ -347,7 +352,10 @@ segment_radar:
   precision: float32         # float32 (as trained; TorchScript-frozen) | bfloat16 (CPU autocast: faster on CPUs with
                              # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr
-  threshold: 0.5             # class probability above which a bin counts as that class
+  threshold: 0.5             # class probability above which a bin counts as that class (the IoU tables only). Checked
+                             # on data.val by `python bench/tune_class_threshold.py`: every class's IoU is within
+                             # 0.005 of its best over 0.2-0.8 (vehicle 0.353 vs 0.357 at 0.2, vegetation 0.279 vs
+                             # 0.279 at 0.4, building 0.504 vs 0.509 at 0.3): not a lever
   mask_threshold: 0.7        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
                              # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu --grid
                              # mask_threshold=0.5,0.7` (then 0.8,0.9) with the model trained with the rain drive:

@@ -8,6 +8,7 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -182,3 +183,31 @@ def test_diag_masks_runs_on_the_val_split(val_project, capsys):
     # the stand-in model calls every bin building: its mask is the raw radar, so is its odometry
     assert res["network"]["drift"] == res["raw radar"]["drift"] == res["network without its misses"]["drift"]
     assert res["network without its false positives"]["iou"] == [1.0]
+
+
+def test_class_threshold_sweep_counts_iou_at_every_threshold(val_project):
+    """The stand-in model calls every bin building with certainty: at every threshold its building IoU is the
+    labelled share of the masked bins, vehicle and vegetation (never predicted) score 0; the CLI refuses an
+    empty val split."""
+    from pipeline.radarseg.train import load_model
+    from pipeline.radarseg.unet import FrozenInference
+    from stages.common import load_params
+
+    mod = _script("tune_class_threshold")
+    params = load_params(val_project / "params.yaml")
+    model = FrozenInference(load_model(val_project / "model/model.pt")[0], "float32")
+    rng = np.random.default_rng(0)
+    scans = []
+    for _ in range(2):
+        labels = rng.random((3, 16, 96)) < 0.2
+        mask = rng.random((16, 96)) < 0.7
+        scans.append((rng.integers(0, 255, (16, 96), dtype=np.uint8), labels.astype(np.uint8), mask))
+    iou = mod.sweep(model, scans, params.segment_radar)
+    share = sum((lab[2].astype(bool) & m).sum() for _, lab, m in scans) / sum(m.sum() for _, _, m in scans)
+    assert iou.shape == (len(mod.GRID), 3)
+    assert np.allclose(iou[:, 2], share) and np.all(iou[:, :2] == 0)
+    empty = yaml.safe_load((val_project / "params.yaml").read_text())
+    empty["data"]["val"] = []
+    (val_project / "empty_val.yaml").write_text(yaml.safe_dump(empty))
+    with pytest.raises(SystemExit, match="data.val is empty"):
+        mod.main(["--params", str(val_project / "empty_val.yaml"), "--model-dir", str(val_project / "model")])
