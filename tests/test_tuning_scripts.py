@@ -169,7 +169,8 @@ def test_tuning_scripts_refuse_an_empty_val_split(val_project, tmp_path):
     p = yaml.safe_load((val_project / "params.yaml").read_text())
     p["data"]["val"] = []
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(p))
-    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro", "tune_localization"):
+    for name in ("tune_refine", "tune_geometric", "tune_mask_threshold", "tune_gyro", "tune_localization",
+                 "tune_class_threshold"):
         with pytest.raises(SystemExit, match="data.val is empty"):
             _script(name).main(["--params", str(tmp_path / "p.yaml")])
 
@@ -187,8 +188,7 @@ def test_diag_masks_runs_on_the_val_split(val_project, capsys):
 
 def test_class_threshold_sweep_counts_iou_at_every_threshold(val_project):
     """The stand-in model calls every bin building with certainty: at every threshold its building IoU is the
-    labelled share of the masked bins, vehicle and vegetation (never predicted) score 0; the CLI refuses an
-    empty val split."""
+    labelled share of the masked bins, vehicle and vegetation (never predicted) score 0."""
     from pipeline.radarseg.train import load_model
     from pipeline.radarseg.unet import FrozenInference
     from stages.common import load_params
@@ -206,8 +206,3 @@ def test_class_threshold_sweep_counts_iou_at_every_threshold(val_project):
     share = sum((lab[2].astype(bool) & m).sum() for _, lab, m in scans) / sum(m.sum() for _, _, m in scans)
     assert iou.shape == (len(mod.GRID), 3)
     assert np.allclose(iou[:, 2], share) and np.all(iou[:, :2] == 0)
-    empty = yaml.safe_load((val_project / "params.yaml").read_text())
-    empty["data"]["val"] = []
-    (val_project / "empty_val.yaml").write_text(yaml.safe_dump(empty))
-    with pytest.raises(SystemExit, match="data.val is empty"):
-        mod.main(["--params", str(val_project / "empty_val.yaml"), "--model-dir", str(val_project / "model")])

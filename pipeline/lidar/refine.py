@@ -105,8 +105,8 @@ def ball_blocks(xyz: np.ndarray, queries: np.ndarray, radius_m: float, block_m: 
     is |xyz[queries[rows]] - xyz[cand]| <= radius_m, computed as (dx² + dy²) + dz², which gives
     cKDTree.query_ball_point's neighbour sets (a test compares). Candidates are the points inside the
     block's bounding box grown by the radius: on dense lidar scans most of them are neighbours, so
-    the dense test wastes little and, unlike a tree query, builds no Python lists (3.4x faster on
-    124k-point scans, ``bench/bench_labels.py``).
+    the dense test wastes little and, unlike a tree query, builds no Python lists (refinement of
+    124k-point scans 2.4x faster, ``bench/bench_labels.py``).
     """
     block_m = radius_m if block_m is None else block_m
     q = xyz[queries]
@@ -137,12 +137,12 @@ def structure_step(xyz: np.ndarray, labels: np.ndarray, cfg: RefineConfig, stats
     vegetation neighbours of the structured rows are relabelled.
     """
     out = labels.copy()
-    veg = np.flatnonzero(labels == VEGETATION)
+    is_veg = labels == VEGETATION
+    veg = np.flatnonzero(is_veg)
     if veg.size == 0:
         return out
     c = xyz - xyz.mean(0)  # centred for precision
     moments = np.column_stack([c, c[:, [0, 0, 0, 1, 1, 2]] * c[:, [0, 1, 2, 1, 2, 2]]])  # [N, 9]
-    is_veg = labels == VEGETATION
     hit = np.zeros(len(xyz), dtype=bool)
     for _, cand, within in ball_blocks(xyz, veg, cfg.radius_m):
         count = within.sum(1)
