@@ -135,6 +135,7 @@ stages:
         - render_bev.label_range_halfwidth_m
         - render_bev.accumulate_static_ms
         - render_bev.static_vote
+        - render_bev.doppler_beta_s
         - render_bev.compress_level
       outs:
         - ${data.work_dir}/bev/${item}.zarr

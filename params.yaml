@@ -302,7 +302,21 @@ render_bev:
   max_gap_ms: 100.0          # an azimuth is supervised only with a LiDAR scan within this time (ms)
   time_quantum_us: 1000      # point/azimuth times rounded to this before pose interpolation (us)
   label_azimuth_halfwidth_deg: 0.9  # each LiDAR point labels the azimuth rows within this angle (radar beam half-width)
-  label_range_halfwidth_m: 0.5  # ... and the range bins within this distance (radar range spread); 0/0 = one bin
+  label_range_halfwidth_m:   # ... and the range bins within this distance (m; radar range spread), per class (or one
+                             # value for all; 0/0 = one bin). A wall is a thin reflector, foliage a volume: on data.val
+                             # (`python bench/bev_label_quality.py --doppler 0 0.049 --range-halfwidth 0.5 0.5/0.5/0.25
+                             # 0.5/0.75/0.25 0.75/0.5/0.25 0.5/0.5/0 --every 4`, labels vs radar truth, IoU vehicle/
+                             # vegetation/building, with the Doppler shift): 0.5 everywhere 0.225/0.264/0.381; building
+                             # 0.25 0.225/0.264/0.440; building 0 0.225/0.264/0.374; vegetation 0.75 +0.005, vehicle
+                             # 0.75 +0.008 (within noise: kept at 0.5)
+    vehicle: 0.5
+    vegetation: 0.5
+    building: 0.25
+  doppler_beta_s: 0.049      # labels drawn where the radar shows them: at r - beta * v_r, v_r the radar's velocity along
+                             # the ray (INS track). 0.049 s is Boreas' Navtech (utiasASRL steam_icp; the simulator's
+                             # value); 0 = at the geometric range. A moving target's own velocity is not known, so only
+                             # the ego motion is compensated. On data.val (line above, range 0.5 everywhere) 0 -> 0.049:
+                             # 0.216/0.252/0.371 -> 0.225/0.264/0.381; with building 0.25: 0.396 -> 0.440
   accumulate_static_ms: 500.0  # vegetation and building also from every LiDAR scan within this time of the azimuth
                              # (static, so the INS poses place them; vehicles move: nearest scan only). 0 = off.
                              # Checked on data.val (`python bench/bev_label_quality.py --accumulate 0 250 500 1000`,

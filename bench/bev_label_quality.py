@@ -8,6 +8,9 @@ render speed. Ground truth is used here to *choose* the defaults, on the validat
 default of ``--sequence``), never by a stage.
 
     python bench/bev_label_quality.py --accumulate 0 250 500 --every 4
+    python bench/bev_label_quality.py --doppler 0 0.049 --range-halfwidth 0.5 0.5/0.5/0.25
+
+A range half-width is one value for every class or ``vehicle/vegetation/building`` values (m).
 """
 
 from __future__ import annotations
@@ -59,14 +62,31 @@ def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, float,
     return acc.iou(), share / max(n_mask, 1), len(idx) / elapsed
 
 
+def _halfwidth(text: str) -> float | dict[str, float]:
+    """``0.5`` (every class) or ``0.5/0.5/0.25`` (vehicle/vegetation/building), metres."""
+    parts = [float(v) for v in text.split("/")]
+    if len(parts) == 1:
+        return parts[0]
+    if len(parts) != len(CLASSES):
+        raise argparse.ArgumentTypeError(f"{text!r}: one value or {len(CLASSES)} separated by '/'")
+    return dict(zip(CLASSES, parts, strict=True))
+
+
+def _fmt(hw: float | dict[str, float]) -> str:
+    return f"{hw:.2f}" if not isinstance(hw, dict) else "/".join(f"{hw[c]:.2f}" for c in CLASSES)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sequence", nargs="+", default=None,
                     help="sequences of data/raw with groundtruth/radar (default: data.val)")
     ap.add_argument("--accumulate", nargs="+", type=float, default=[0.0, 250.0, 500.0, 1000.0],
                     help="render_bev.accumulate_static_ms values")
-    ap.add_argument("--range-halfwidth", nargs="+", type=float, default=None,
-                    help="render_bev.label_range_halfwidth_m values (default: params.yaml's)")
+    ap.add_argument("--range-halfwidth", nargs="+", type=_halfwidth, default=None,
+                    help="render_bev.label_range_halfwidth_m values: m, or vehicle/vegetation/building m "
+                         "(default: params.yaml's)")
+    ap.add_argument("--doppler", nargs="+", type=float, default=None,
+                    help="render_bev.doppler_beta_s values (default: params.yaml's)")
     ap.add_argument("--azimuth-halfwidth", nargs="+", type=float, default=None,
                     help="render_bev.label_azimuth_halfwidth_deg values (default: params.yaml's)")
     ap.add_argument("--vote", nargs="+", type=int, default=None, help="render_bev.static_vote values (0/1)")
@@ -81,15 +101,17 @@ def main() -> None:
     rhw = args.range_halfwidth or [base.render_bev.label_range_halfwidth_m]
     ahw = args.azimuth_halfwidth or [base.render_bev.label_azimuth_halfwidth_deg]
     votes = args.vote if args.vote is not None else [int(base.render_bev.static_vote)]
-    head = f"{'accumulate_ms':>13} {'range_hw_m':>10} {'az_hw_deg':>9} {'vote':>4} | "
+    dopplers = args.doppler if args.doppler is not None else [base.render_bev.doppler_beta_s]
+    head = f"{'accumulate_ms':>13} {'range_hw_m':>14} {'az_hw_deg':>9} {'vote':>4} {'beta_s':>6} | "
     head += " ".join(f"{'IoU ' + c:>14}" for c in CLASSES) + " | "
     print(head + " ".join(f"{'share ' + c[:4]:>10}" for c in CLASSES) + " | scans/s")
-    for acc_ms, hw, ah, vote in itertools.product(args.accumulate, rhw, ahw, votes):
+    for acc_ms, hw, ah, vote, beta in itertools.product(args.accumulate, rhw, ahw, votes, dopplers):
         p = base.model_copy(deep=True)
         p.render_bev.accumulate_static_ms = acc_ms
         p.render_bev.label_range_halfwidth_m = hw
         p.render_bev.label_azimuth_halfwidth_deg = ah
         p.render_bev.static_vote = bool(vote)
+        p.render_bev.doppler_beta_s = beta
         ious, shares, rates = [], [], []
         for s in args.sequence:
             iou, share, rate = score(p, s, args.every)
@@ -97,7 +119,8 @@ def main() -> None:
             shares.append(share)
             rates.append(rate)
         iou, share = np.mean(ious, 0), np.mean(shares, 0)
-        print(f"{acc_ms:>13.0f} {hw:>10.2f} {ah:>9.2f} {vote:>4d} | " + " ".join(f"{v:>14.3f}" for v in iou)
+        print(f"{acc_ms:>13.0f} {_fmt(hw):>14} {ah:>9.2f} {vote:>4d} {beta:>6.3f} | "
+              + " ".join(f"{v:>14.3f}" for v in iou)
               + " | " + " ".join(f"{v:>10.4f}" for v in share) + f" | {np.mean(rates):7.1f}", flush=True)
 
 

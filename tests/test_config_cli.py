@@ -134,3 +134,18 @@ def test_loss_weights_cannot_both_be_zero(tmp_path):
     raw["train"]["dice_weight"] = 1.0  # dice only: the paper's ablation
     p.write_text(yaml.safe_dump(raw))
     assert load_params(p).train.focal_weight == 0.0
+
+
+def test_range_halfwidth_is_one_value_or_one_per_class(tmp_path):
+    raw = yaml.safe_load((ROOT / "params.yaml").read_text())
+    p = tmp_path / "params.yaml"
+    for bad, msg in (({"vehicle": 0.5, "building": 0.25}, "give vehicle, vegetation and building"),
+                     ({"vehicle": 0.5, "vegetation": -0.1, "building": 0.25}, "must be >= 0"),
+                     (-0.5, "must be >= 0")):
+        raw["render_bev"]["label_range_halfwidth_m"] = bad
+        p.write_text(yaml.safe_dump(raw))
+        with pytest.raises(ConfigError, match=msg):
+            load_params(p)
+    raw["render_bev"]["label_range_halfwidth_m"] = 0.4
+    p.write_text(yaml.safe_dump(raw))
+    assert load_params(p).render_bev.label_range_halfwidth_m == 0.4

@@ -98,6 +98,40 @@ def test_render_accumulates_static_classes_only_and_votes():
     assert tie[1].sum() == 9 and tie[2].sum() == 9
 
 
+def test_render_moves_labels_to_the_doppler_shifted_range_and_paints_per_class_footprints():
+    from pipeline.radarseg.bev import PoseTrack, radar_velocity, render_scan
+    from pipeline.radarseg.se3 import inverse
+
+    scan, _, grid, lidar = _static_scene()
+    v, beta = 10.0, 0.049
+    yaw = np.pi / 2  # the radar faces world +y and drives that way: its own velocity is (v, 0, 0)
+    T = np.stack([np.eye(4)] * 2)
+    T[:, :2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    T[1, 1, 3] = v * 10.0
+    track = PoseTrack(np.array([0, 10_000_000]), T)
+    t_mid = np.array([1_100_000])
+    assert np.allclose(radar_velocity(track, t_mid, track.at(t_mid), np.eye(4)), [[v, 0.0, 0.0]], atol=1e-6)
+    # a building point ahead (azimuth row 0) and a vegetation point behind (row 20), both 10 m away
+    az = scan.azimuth_rad
+    pts_sensor = 10.0 * np.c_[np.cos(az[[0, 20]]), np.sin(az[[0, 20]])]
+    world = np.c_[pts_sensor, np.zeros(2), np.ones(2)] @ track.at(t_mid)[0].T
+    pts = (world @ inverse(track.at(np.array([scan.t_us]))[0]).T)[:, :2]  # moved into the lidar frame at scan time
+    scans = [lidar(scan.t_us, pts, [3, 2])]
+    kw = dict(max_gap_us=400_000)
+    still, _ = render_scan(scan, scans, track, track, grid, **kw)
+    moved, _ = render_scan(scan, scans, track, track, grid, doppler_beta_s=beta, **kw)
+    b_still = [np.flatnonzero(still[2, 0])[0], np.flatnonzero(still[1, 20])[0]]
+    b_moved = [np.flatnonzero(moved[2, 0])[0], np.flatnonzero(moved[1, 20])[0]]
+    shift = beta * v * np.abs(np.cos(az[0])) / grid.bin_size_m  # 4.9 bins
+    assert abs((b_still[0] - b_moved[0]) - shift) <= 1  # ahead: nearer by beta * v_r
+    assert abs((b_moved[1] - b_still[1]) - shift) <= 1  # behind: farther
+    # per-class range footprints: vehicle 0, vegetation 2, building 0 bins either side
+    wide, _ = render_scan(scan, scans, track, track, grid, footprint_bins=(0, 2, 0), **kw)
+    assert wide[1, 20].sum() == 5 and wide[2, 0].sum() == 1
+    with pytest.raises(ValueError, match="counts for 3 classes"):
+        render_scan(scan, scans, track, track, grid, footprint_bins=(1, 2), **kw)
+
+
 def test_footprint_pooling_and_foreground_windows():
     from pipeline.radarseg.bev import paint_footprint, pool_power
     from pipeline.radarseg.data import BevSet

@@ -22,8 +22,17 @@ class RenderBevParams(Section):
     label_azimuth_halfwidth_deg: float = Field(
         0.9, ge=0, description="each LiDAR point labels the azimuth rows within this angle (beam half-width)"
     )
-    label_range_halfwidth_m: float = Field(
-        0.5, ge=0, description="each LiDAR point labels the range bins within this distance"
+    label_range_halfwidth_m: float | dict[Literal["vehicle", "vegetation", "building"], float] = Field(
+        0.5,
+        description="each LiDAR point labels the range bins within this distance (m): one value for every "
+        "class, or one per class {vehicle: m, vegetation: m, building: m}",
+    )
+    doppler_beta_s: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="labels drawn at the range the radar shows them, r - beta * v_r (s; v_r the radar's "
+        "velocity along the ray from the INS track); 0 = at the geometric range",
     )
     accumulate_static_ms: float = Field(
         0.0,
@@ -40,6 +49,14 @@ class RenderBevParams(Section):
 
     @model_validator(mode="after")
     def _range_order(self) -> RenderBevParams:
+        hw = self.label_range_halfwidth_m
+        values = hw.values() if isinstance(hw, dict) else [hw]
+        if isinstance(hw, dict) and set(hw) != {"vehicle", "vegetation", "building"}:
+            raise ValueError(
+                f"render_bev.label_range_halfwidth_m names {sorted(hw)}: give vehicle, vegetation and building"
+            )
+        if any(v < 0 for v in values):
+            raise ValueError(f"render_bev.label_range_halfwidth_m {hw} must be >= 0")
         if self.min_range_m >= self.max_range_m:
             raise ValueError(
                 f"render_bev.min_range_m {self.min_range_m} must be below max_range_m {self.max_range_m}"

@@ -17,11 +17,18 @@ The supervision mask marks the bins the LiDAR could have seen: range in [min, ma
 azimuth with a LiDAR scan within ``max_gap_us``.
 
 Each LiDAR point labels a small footprint around its bin (``footprint_rows`` azimuth rows and
-``footprint_bins`` range bins either side): the radar's horizontal beam (1.8 deg, two rows)
-sees a reflector over more than one row, the LiDAR samples azimuth more coarsely than the radar
-in the synthetic world (1.4 deg vs 0.9 deg), and the radar's range response spreads a reflector
-over several bins. Without it the labels are dotted lines covering a tenth of what the radar
-sees of each object.
+``footprint_bins`` range bins either side, one count for every class or one per class): the radar's
+horizontal beam (1.8 deg, two rows) sees a reflector over more than one row, the LiDAR samples azimuth
+more coarsely than the radar in the synthetic world (1.9 deg vs 0.9 deg), and the radar's range response
+spreads a reflector over several bins. Without it the labels are dotted lines covering a tenth of what
+the radar sees of each object. A wall is a thin reflector and foliage a volume, so their best range
+footprints differ.
+
+An FMCW radar whose chirp couples range and Doppler (Boreas' Navtech) shows every return at
+``r - beta * v_r``, ``v_r`` the radar's own velocity along the ray (towards the target positive): a wall
+ahead at 15 m/s appears 0.7 m nearer. With ``doppler_beta_s`` each LiDAR point is moved the same way,
+with the radar's velocity at its azimuth's time taken from the INS track, so the labels lie where the
+image shows the return.
 """
 
 from __future__ import annotations
@@ -210,17 +217,19 @@ def render_scan(
     *,
     max_gap_us: int = 100_000,
     footprint_rows: int = 0,
-    footprint_bins: int = 0,
+    footprint_bins: int | tuple[int, ...] = 0,
     accumulate_us: int = 0,
     static_classes: tuple[int, ...] = (2, 3),
     vote: bool = False,
+    doppler_beta_s: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
 
     ``lidar_scans`` are the candidate scans (any order); each azimuth uses the one nearest its time,
     provided it is within ``max_gap_us``. Frames: poses are ``T_enu_radar`` / ``T_enu_lidar``.
-    Each point labels rows ``a +- footprint_rows`` (circularly) and bins ``b +- footprint_bins``,
-    within the supervision mask.
+    Each point labels rows ``a +- footprint_rows`` (circularly) and bins ``b +- footprint_bins``
+    (one count, or one per class in channel order), within the supervision mask. ``doppler_beta_s``
+    moves each point's range by ``-beta * v_r`` as the radar shows it (module docstring).
     """
     A, Rp = scan.num_azimuths, grid.num_bins
     labels = np.zeros((len(CLASSES), A, Rp), dtype=np.uint8)
@@ -255,18 +264,44 @@ def render_scan(
     p = _transform(T_radar_local[a0], p_local)
     a = nearest_azimuth(np.arctan2(p[:, 1], p[:, 0]), az)
     r = np.hypot(p[:, 0], p[:, 1])
+    if doppler_beta_s:
+        v_radar = radar_velocity(radar_track, az_t, T_local_radar, origin)  # [A, 3] in the radar frame
+        ray = p / np.maximum(np.linalg.norm(p, axis=1, keepdims=True), 1e-9)
+        r = r - doppler_beta_s * np.einsum("ni,ni->n", ray, v_radar[a])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
     from_scan = src == nearest[a]
     is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     if accumulate_us > 0:  # static classes also from every scan within accumulate_us of the azimuth
         from_scan |= is_static & (np.abs(cand_t[src] - az_t[a]) <= accumulate_us)
     ok = from_scan & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
-    if vote:
-        cell = (2 * footprint_rows + 1, 2 * footprint_bins + 1)
+    if vote:  # cells as large as the widest static footprint
+        fb = footprint_bins if np.ndim(footprint_bins) == 0 else max(footprint_bins[c - 1] for c in static_classes)
+        cell = (2 * footprint_rows + 1, 2 * int(fb) + 1)
         ok &= static_vote(cls, a, b, ok & is_static, Rp, static_classes, *cell)
-    paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, footprint_bins)
+    if np.ndim(footprint_bins) == 0:
+        paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, int(footprint_bins))
+    else:
+        if len(footprint_bins) != len(CLASSES):
+            raise ValueError(f"footprint_bins: {len(footprint_bins)} counts for {len(CLASSES)} classes")
+        for c, bins in enumerate(footprint_bins):
+            sel = ok & (cls == c + 1)
+            paint_footprint(labels, np.full(int(sel.sum()), c), a[sel], b[sel], footprint_rows, int(bins))
     labels &= mask[None]
     return labels, mask
+
+
+def radar_velocity(
+    radar_track: PoseTrack, t_us: np.ndarray, T_local_radar: np.ndarray, origin: np.ndarray, half_step_us: int = 20_000
+) -> np.ndarray:
+    """[N, 3] the radar's velocity (m/s) at ``t_us`` in its own frame there (``T_local_radar`` [N, 4, 4],
+    the poses at ``t_us`` in the local frame ``origin``): a central difference of the track over
+    +-``half_step_us`` (the track ends clamp it to a one-sided one)."""
+    t = np.asarray(t_us, dtype=np.int64)
+    lo = np.maximum(t - half_step_us, radar_track.t_us[0])
+    hi = np.minimum(t + half_step_us, radar_track.t_us[-1])
+    dt = np.maximum(hi - lo, 1) * 1e-6
+    v_local = (radar_track.at(hi, origin)[:, :3, 3] - radar_track.at(lo, origin)[:, :3, 3]) / dt[:, None]
+    return np.einsum("nji,nj->ni", T_local_radar[:, :3, :3], v_local)  # R^T v
 
 
 class SequenceRenderer:
@@ -288,12 +323,15 @@ class SequenceRenderer:
         *,
         max_gap_us: int = 100_000,
         footprint_rows: int = 0,
-        footprint_bins: int = 0,
+        footprint_bins: int | tuple[int, ...] = 0,
         accumulate_us: int = 0,
         vote: bool = False,
+        doppler_beta_s: float = 0.0,
     ):
         self.accumulate_us, self.vote = int(accumulate_us), bool(vote)
-        self.footprint_rows, self.footprint_bins = int(footprint_rows), int(footprint_bins)
+        self.footprint_rows = int(footprint_rows)
+        self.footprint_bins = int(footprint_bins) if np.ndim(footprint_bins) == 0 else tuple(map(int, footprint_bins))
+        self.doppler_beta_s = float(doppler_beta_s)
         self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
         self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
         self.read_labels, self.read_lidar = read_labels, read_lidar
@@ -331,5 +369,6 @@ class SequenceRenderer:
             footprint_bins=self.footprint_bins,
             accumulate_us=self.accumulate_us,
             vote=self.vote,
+            doppler_beta_s=self.doppler_beta_s,
         )
         return pool_power(scan.power, self.grid.range_pool), labels, mask

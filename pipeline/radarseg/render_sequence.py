@@ -9,8 +9,16 @@ import numpy as np
 from pipeline.config.radar import RenderBevParams
 from pipeline.errors import DataFormatError
 from pipeline.io.radar_png import RadarScan
+from pipeline.radarseg import CLASSES
 from pipeline.radarseg.bev import PolarGrid, PoseTrack, SequenceRenderer
 from pipeline.store import Ragged, open_store
+
+
+def range_footprint_bins(halfwidth_m: float | dict[str, float], bin_size_m: float) -> int | tuple[int, ...]:
+    """``render_bev.label_range_halfwidth_m`` in pooled bins: one count, or one per class in channel order."""
+    if isinstance(halfwidth_m, dict):
+        return tuple(int(round(halfwidth_m[c] / bin_size_m)) for c in CLASSES)
+    return int(round(halfwidth_m / bin_size_m))
 
 
 def open_renderer(seq, labels_path: Path, cfg: RenderBevParams) -> tuple[SequenceRenderer, RadarScan]:
@@ -77,8 +85,9 @@ def open_renderer(seq, labels_path: Path, cfg: RenderBevParams) -> tuple[Sequenc
         read_lidar,
         max_gap_us=int(cfg.max_gap_ms * 1000),
         footprint_rows=int(round(cfg.label_azimuth_halfwidth_deg / (360.0 / first.num_azimuths))),
-        footprint_bins=int(round(cfg.label_range_halfwidth_m / grid.bin_size_m)),
+        footprint_bins=range_footprint_bins(cfg.label_range_halfwidth_m, grid.bin_size_m),
         accumulate_us=int(cfg.accumulate_static_ms * 1000),
         vote=cfg.static_vote,
+        doppler_beta_s=cfg.doppler_beta_s,
     )
     return renderer, first
