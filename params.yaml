@@ -375,6 +375,13 @@ segment_radar:
                              # mask_threshold=0.5,0.7` (then 0.8,0.9) with the model trained with the rain drive:
                              # drift of only_building_imu 0.3 0.2085, 0.5 0.1985, 0.7 0.1770, 0.8 0.1797, 0.9 0.1919 %
                              # (the model trained without it: 0.1 0.2157, 0.3 0.1817, 0.5 0.1897, 0.7 0.1966 %)
+                             # Rechecked with the Doppler/thin-wall labels' model (same command, 0.5,0.7,0.9): 0.2137,
+                             # 0.2073, 0.2154 %: 0.7 kept
+  mask_dilate_m: 0.0         # widen each kept run of bins by this along range (m), so a wall's returns spread around
+                             # its thin predicted line stay. On data.val (`python bench/tune_mask_threshold.py --only
+                             # mask_dilate_m --grid mask_dilate_m=0,0.25,0.5,1.0`), only_building_imu drift: 0 0.2073,
+                             # 0.25 0.2158, 0.5 0.2053, 1.0 0.1995, 1.5 0.2047 %: no trend above the 0.25 step's noise
+                             # (one drive), so off
   variants:                  # masked radar image -> classes whose bins are kept (others zeroed)
     none_removed: [vehicle, vegetation, building]
     vehicle_removed: [vegetation, building]

@@ -1,7 +1,8 @@
 """Choose ``segment_radar.mask_threshold`` (the probability above which a bin stays in the masked radar
-images odometry reads) on the validation split, by the drift of one semantic odometry variant.
+images odometry reads) and ``segment_radar.mask_dilate_m`` (how far along range each kept run is widened)
+on the validation split, by the drift of one semantic odometry variant.
 
-For each threshold it runs the real ``segment_radar`` and ``run_odometry`` stages on every ``data.val``
+For each value it runs the real ``segment_radar`` and ``run_odometry`` stages on every ``data.val``
 sequence into a temporary work folder (the trained model of ``--model-dir``) and scores the mean KITTI
 translational drift (%) over the sequences (for a sequence shorter than the shortest KITTI segment: its
 end-point error per metre travelled, %, and it says so). The grid is extended while the best threshold
@@ -9,6 +10,9 @@ lies on an edge (``bench/tuning.py``). Neither the training drives (the U-Net's 
 test drives are touched.
 
     python bench/tune_mask_threshold.py --grid mask_threshold=0.5,0.7,0.9 --variant only_building_imu
+    python bench/tune_mask_threshold.py --only mask_dilate_m --grid mask_dilate_m=0,0.25,0.5
+
+Keys are searched one after the other (the best value of one is kept for the next).
 """
 
 from __future__ import annotations
@@ -34,8 +38,8 @@ from pipeline.io.sequence import open_sequence  # noqa: E402
 from pipeline.metrics.drift import planar_ground_truth, segment_errors, summarize  # noqa: E402
 from stages.common import load_params  # noqa: E402
 
-GRID = {"mask_threshold": [0.5, 0.7, 0.9]}
-BOUNDS = (0.05, 0.99)
+GRID = {"mask_threshold": [0.5, 0.7, 0.9], "mask_dilate_m": [0.0, 0.25, 0.5]}
+BOUNDS = {"mask_threshold": (0.05, 0.99), "mask_dilate_m": (0.0, 5.0)}
 
 
 def drift_pct(raw: Path, dataset: str, seq: str, odom: Path, step: int, planar: bool) -> tuple[float, str]:
@@ -54,7 +58,7 @@ def drift_pct(raw: Path, dataset: str, seq: str, odom: Path, step: int, planar: 
     return 100.0 * float(np.linalg.norm(E[:3, 3])) / max(length, 1e-9), "endpoint"
 
 
-def main(argv: list[str] | None = None) -> float:
+def main(argv: list[str] | None = None) -> dict[str, float]:
     from stages.run_odometry import main as run_odometry
     from stages.segment_radar import main as segment_radar
 
@@ -66,38 +70,43 @@ def main(argv: list[str] | None = None) -> float:
     args = ap.parse_args(argv)
     p = load_params(args.params)
     seqs = val_split(p, "tune_mask_threshold")
-    (values,) = grids_from_args(args, GRID).values()
+    grids = grids_from_args(args, GRID)
     raw = Path(p.data.raw_dir).resolve()
     base = yaml.safe_load(Path(args.params).read_text())
     ev = p.evaluate_odometry
     print(f"validation split {seqs}; score: mean translational drift (%) of {args.variant}, lower is better")
+    best: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as d:
+        for key, values in grids.items():
 
-        def drift(thr: float) -> float:
-            q = yaml.safe_load(yaml.safe_dump(base))
-            q["data"].update(raw_dir=str(raw), work_dir=f"{d}/work{thr}")
-            q["odometry"]["out_dir"] = f"{d}/odom{thr}"
-            q["segment_radar"]["mask_threshold"] = thr
-            pfile = Path(d) / f"params{thr}.yaml"
-            pfile.write_text(yaml.safe_dump(q))
-            row = []
-            for s in seqs:
-                with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
-                    segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
-                    run_odometry(sequence=s, variants=args.variant, params=pfile)
-                v, kind = drift_pct(raw, p.data.dataset, s, Path(f"{d}/odom{thr}/{args.variant}/{s}.txt"),
-                                    ev.step, ev.planar)
-                row.append(v)
-                print(f"    mask_threshold {thr}: {s} {v:.4f} %" + ("" if kind == "kitti" else
-                      " (end-point error per metre: shorter than the shortest KITTI segment)"), flush=True)
-            return -float(np.mean(row))
+            def drift(value: float, key: str = key) -> float:
+                tag = f"{key}{value}"
+                q = yaml.safe_load(yaml.safe_dump(base))
+                q["data"].update(raw_dir=str(raw), work_dir=f"{d}/work{tag}")
+                q["odometry"]["out_dir"] = f"{d}/odom{tag}"
+                q["segment_radar"].update(best)
+                q["segment_radar"][key] = value
+                pfile = Path(d) / f"params{tag}.yaml"
+                pfile.write_text(yaml.safe_dump(q))
+                row = []
+                for s in seqs:
+                    with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
+                        segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
+                        run_odometry(sequence=s, variants=args.variant, params=pfile)
+                    v, kind = drift_pct(raw, p.data.dataset, s, Path(f"{d}/odom{tag}/{args.variant}/{s}.txt"),
+                                        ev.step, ev.planar)
+                    row.append(v)
+                    print(f"    {key} {value}: {s} {v:.4f} %" + ("" if kind == "kitti" else
+                          " (end-point error per metre: shorter than the shortest KITTI segment)"), flush=True)
+                return -float(np.mean(row))
 
-        res = search_1d("mask_threshold", values, drift, first=p.segment_radar.mask_threshold, bounds=BOUNDS,
-                        max_extend=args.max_extend)
-    print("grid (score = -drift %):")
-    print(res.table())
-    print(f"chosen: segment_radar.mask_threshold={res.best}   (mean drift {-res.scores[res.best]:.4f} %)")
-    return res.best
+            res = search_1d(key, values, drift, first=getattr(p.segment_radar, key), bounds=BOUNDS[key],
+                            max_extend=args.max_extend)
+            print(f"grid of {key} (score = -drift %):")
+            print(res.table())
+            print(f"chosen: segment_radar.{key}={res.best}   (mean drift {-res.scores[res.best]:.4f} %)")
+            best[key] = res.best
+    return best
 
 
 if __name__ == "__main__":

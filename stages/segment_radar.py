@@ -45,6 +45,7 @@ def _segmenter(params_path: Path, model_dir: Path):
             batch=cfg.batch,
             threshold=cfg.threshold,
             mask_threshold=cfg.mask_threshold,
+            mask_dilate_m=cfg.mask_dilate_m,
             variants=cfg.variants,
             precision=cfg.precision,
             device=device,
@@ -75,7 +76,8 @@ def _shard(bounds: tuple[int, int]) -> int:
     seg, seq, arrays = _W["seg"], _W["seq"], _W["arrays"]
     out: dict[str, list] = {k: [] for k in arrays}
     for i in range(a, b):
-        prob_u8, images = seg.segment(seq.radar(i).power)
+        scan = seq.radar(i)
+        prob_u8, images = seg.segment(scan.power, scan.resolution_m)
         out["prob"].append(prob_u8)
         for v, img in images.items():
             out[f"masked/{v}"].append(img)
@@ -123,6 +125,7 @@ def main(
                 "num_bins_raw": R,
                 "threshold": cfg.threshold,
                 "mask_threshold": seg.mask_threshold,
+                "mask_dilate_m": seg.mask_dilate_m,
                 "variants": cfg.variants,
             }
         )
@@ -135,7 +138,7 @@ def main(
             scans = prefetch(lambda i: first if i == 0 else seq.radar(i), len(t_us))
             with BatchWriter(arrays, batch=8) as writer:
                 for i, scan in enumerate(tqdm(scans, total=len(t_us), desc=desc, unit="scan")):
-                    prob_u8, images = seg.segment(scan.power)
+                    prob_u8, images = seg.segment(scan.power, scan.resolution_m)
                     writer.add(i, {"prob": prob_u8, **{f"masked/{v}": img for v, img in images.items()}})
         else:
             import multiprocessing as mp

@@ -387,6 +387,16 @@ def test_masked_images_use_the_mask_threshold():
     assert np.array_equal(images["b"], power * keep)
     assert np.array_equal(p_u8, loose.segment(power)[0])  # probabilities do not depend on it
     assert 0 < keep.sum() < keep.size
+    # dilation: each kept run widened by 0.2 m = 1 pooled bin (0.1 m raw bins, pool 2) on either side, in range only
+    wide = RadarSegmenter(model, threshold=0.5, mask_threshold=thr, mask_dilate_m=0.2, **kw)
+    _, images = wide.segment(power, resolution_m=0.1)
+    hit = prob >= thr
+    grown = hit.copy()
+    grown[:, 1:] |= hit[:, :-1]
+    grown[:, :-1] |= hit[:, 1:]
+    assert np.array_equal(images["b"], power * np.repeat(grown, 2, axis=1))
+    with pytest.raises(ValueError, match="resolution_m"):
+        wide.segment(power)
 
 
 def test_frozen_inference_matches_the_eager_network():

@@ -122,13 +122,16 @@ def test_tune_geometric_runs_on_the_val_split(val_project, capsys):
 def test_tune_mask_threshold_runs_on_the_val_split(val_project, capsys):
     best = _script("tune_mask_threshold").main(["--params", str(val_project / "params.yaml"), "--model-dir",
                                                 str(val_project / "model"), "--grid", "mask_threshold=0.9",
-                                                "--max-extend", "0", "--variant", "only_building"])
+                                                "--only", "mask_threshold", "--max-extend", "0",
+                                                "--variant", "only_building"])
     out = capsys.readouterr().out
     drift = float(re.search(r"mask_threshold 0.9: \S+ (\d+\.\d{4}) %", out).group(1))
     assert 0 < drift < 5, out  # every bin kept: odometry as on the raw radar, not a standing start (100 %)
     # the search also scores params.yaml's own value (its starting point): the chosen one is one of the two
     start = yaml.safe_load((val_project / "params.yaml").read_text())["segment_radar"]["mask_threshold"]
-    assert best in (0.9, start) and f"chosen: segment_radar.mask_threshold={best}" in out, out
+    assert list(best) == ["mask_threshold"], best  # --only: the dilation is not searched
+    assert best["mask_threshold"] in (0.9, start), out
+    assert f"chosen: segment_radar.mask_threshold={best['mask_threshold']}" in out, out
 
 
 def test_tune_gyro_runs_on_the_val_split(val_project, capsys):

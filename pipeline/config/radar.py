@@ -122,6 +122,13 @@ class SegmentRadarParams(Section):
         description="probability above which a bin is kept in the masked radar images odometry reads "
         "(null: threshold)",
     )
+    mask_dilate_m: float = Field(
+        0.0,
+        ge=0,
+        le=5,
+        description="each kept run of bins of the masked images widened by this along range (m): the returns "
+        "a wall spreads around its thin predicted line stay",
+    )
     variants: dict[str, list[str]] = Field(
         default_factory=lambda: {
             "none_removed": ["vehicle", "vegetation", "building"],

@@ -15,7 +15,8 @@ class RadarSegmenter:
     ``device`` (default the CPU).
 
     ``variants`` maps a name to the classes whose bins are kept; a class the model was not
-    trained for is a ValueError.
+    trained for is a ValueError. ``mask_dilate_m`` widens each kept run of bins by that much on either side
+    along range (pooled bins), so a wall's range-spread returns around a thin predicted wall stay.
     """
 
     def __init__(
@@ -28,6 +29,7 @@ class RadarSegmenter:
         batch: int = 8,
         threshold: float = 0.5,
         mask_threshold: float | None = None,
+        mask_dilate_m: float = 0.0,
         variants: dict[str, list[str]] | None = None,
         precision: str = "float32",
         device=None,
@@ -38,6 +40,7 @@ class RadarSegmenter:
         self.range_pool, self.window, self.overlap = int(range_pool), window_bins, overlap
         self.batch, self.threshold = batch, threshold
         self.mask_threshold = threshold if mask_threshold is None else mask_threshold
+        self.mask_dilate_m = float(mask_dilate_m)
         classes = list(model.spec.classes)
         self.variants: dict[str, np.ndarray] = {}
         for name, keep in (variants or {}).items():
@@ -61,13 +64,33 @@ class RadarSegmenter:
             batch=self.batch,
         )
 
-    def segment(self, power: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """(prob [C, A, R'] uint8 = round(p * 255), {variant: masked power [A, R] uint8})."""
+    def segment(
+        self, power: np.ndarray, resolution_m: float | None = None
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(prob [C, A, R'] uint8 = round(p * 255), {variant: masked power [A, R] uint8}); ``resolution_m``
+        (the raw bin size) is needed only with ``mask_dilate_m``."""
         prob = self.probabilities(power)
         prob_u8 = np.round(prob * 255.0).astype(np.uint8)
         hit = prob >= self.mask_threshold  # [C, A, R'] on the pooled grid
+        grow = 0
+        if self.mask_dilate_m > 0:
+            if resolution_m is None:
+                raise ValueError("mask_dilate_m needs the scan's resolution_m")
+            grow = int(round(self.mask_dilate_m / (resolution_m * self.range_pool)))
         images = {}
         for name, idx in self.variants.items():
-            keep = unpool_range(hit[idx].any(axis=0), self.range_pool, power.shape[1])  # [A, R] bool
+            kept = dilate_range(hit[idx].any(axis=0), grow)
+            keep = unpool_range(kept, self.range_pool, power.shape[1])  # [A, R] bool
             images[name] = power * keep  # uint8 * bool stays uint8
         return prob_u8, images
+
+
+def dilate_range(mask: np.ndarray, bins: int) -> np.ndarray:
+    """[A, R] bool, each True widened by ``bins`` along the last axis (clipped at the ends)."""
+    if bins <= 0:
+        return mask
+    out = mask.copy()
+    for k in range(1, bins + 1):
+        out[:, k:] |= mask[:, :-k]
+        out[:, :-k] |= mask[:, k:]
+    return out
