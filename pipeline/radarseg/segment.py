@@ -15,8 +15,9 @@ class RadarSegmenter:
     ``device`` (default the CPU).
 
     ``variants`` maps a name to the classes whose bins are kept; a class the model was not
-    trained for is a ValueError. ``mask_dilate_m`` widens each kept run of bins by that much on either side
-    along range (pooled bins), so a wall's range-spread returns around a thin predicted wall stay.
+    trained for is a ValueError. ``mask_dilate_m`` (metres, rounded to whole pooled bins) widens each kept run
+    of bins by that much on either side along range, so a wall's range-spread returns around a thin predicted
+    wall stay.
     """
 
     def __init__(
