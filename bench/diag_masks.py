@@ -47,6 +47,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from tune_mask_threshold import drift_pct  # noqa: E402
 
+from pipeline.radarseg.segment import dilate_range  # noqa: E402
 from stages.common import load_params  # noqa: E402
 
 VEHICLE_BIT, VEGETATION_BIT, BUILDING_BIT = 1, 2, 4  # the groundtruth/radar bitmask
@@ -62,11 +63,7 @@ def dilate(mask: np.ndarray, rows: int, cols: int) -> np.ndarray:
     out = mask.copy()
     for d in range(1, rows + 1):
         out |= np.roll(mask, d, 0) | np.roll(mask, -d, 0)
-    wide = out.copy()
-    for d in range(1, cols + 1):
-        wide[:, d:] |= out[:, :-d]
-        wide[:, :-d] |= out[:, d:]
-    return wide
+    return dilate_range(out, cols)
 
 
 def masks_of(net: np.ndarray, truth: np.ndarray, inside: np.ndarray, pool: int, bits: np.ndarray,

@@ -231,6 +231,9 @@ def render_scan(
     (one count, or one per class in channel order), within the supervision mask. ``doppler_beta_s``
     moves each point's range by ``-beta * v_r`` as the radar shows it (module docstring).
     """
+    per_class = (footprint_bins,) * len(CLASSES) if np.ndim(footprint_bins) == 0 else tuple(footprint_bins)
+    if len(per_class) != len(CLASSES):
+        raise ValueError(f"footprint_bins: {len(per_class)} counts for {len(CLASSES)} classes")
     A, Rp = scan.num_azimuths, grid.num_bins
     labels = np.zeros((len(CLASSES), A, Rp), dtype=np.uint8)
     mask = np.zeros((A, Rp), dtype=np.uint8)
@@ -275,17 +278,11 @@ def render_scan(
         from_scan |= is_static & (np.abs(cand_t[src] - az_t[a]) <= accumulate_us)
     ok = from_scan & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
     if vote:  # cells as large as the widest static footprint
-        fb = footprint_bins if np.ndim(footprint_bins) == 0 else max(footprint_bins[c - 1] for c in static_classes)
-        cell = (2 * footprint_rows + 1, 2 * int(fb) + 1)
+        cell = (2 * footprint_rows + 1, 2 * int(max(per_class[c - 1] for c in static_classes)) + 1)
         ok &= static_vote(cls, a, b, ok & is_static, Rp, static_classes, *cell)
-    if np.ndim(footprint_bins) == 0:
-        paint_footprint(labels, cls[ok].astype(np.int64) - 1, a[ok], b[ok], footprint_rows, int(footprint_bins))
-    else:
-        if len(footprint_bins) != len(CLASSES):
-            raise ValueError(f"footprint_bins: {len(footprint_bins)} counts for {len(CLASSES)} classes")
-        for c, bins in enumerate(footprint_bins):
-            sel = ok & (cls == c + 1)
-            paint_footprint(labels, np.full(int(sel.sum()), c), a[sel], b[sel], footprint_rows, int(bins))
+    for c, bins in enumerate(per_class):
+        sel = ok & (cls == c + 1)
+        paint_footprint(labels, np.full(int(sel.sum()), c), a[sel], b[sel], footprint_rows, int(bins))
     labels &= mask[None]
     return labels, mask
 
@@ -329,8 +326,7 @@ class SequenceRenderer:
         doppler_beta_s: float = 0.0,
     ):
         self.accumulate_us, self.vote = int(accumulate_us), bool(vote)
-        self.footprint_rows = int(footprint_rows)
-        self.footprint_bins = int(footprint_bins) if np.ndim(footprint_bins) == 0 else tuple(map(int, footprint_bins))
+        self.footprint_rows, self.footprint_bins = int(footprint_rows), footprint_bins
         self.doppler_beta_s = float(doppler_beta_s)
         self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
         self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
