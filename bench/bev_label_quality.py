@@ -9,8 +9,10 @@ default of ``--sequence``), never by a stage.
 
     python bench/bev_label_quality.py --accumulate 0 250 500 --every 4
     python bench/bev_label_quality.py --doppler 0 0.049 --range-halfwidth 0.5 0.5/0.5/0.25
+    python bench/bev_label_quality.py --accumulate 500 --vote-window 0 8000 --vote-cell 0.5 1 --range-behind 0 0/0.5/0
 
-A range half-width is one value for every class or ``vehicle/vegetation/building`` values (m).
+A range half-width (or the extra range behind) is one value for every class or ``vehicle/vegetation/building``
+values (m). Besides IoU it prints each class's precision and recall against the truth.
 """
 
 from __future__ import annotations
@@ -37,8 +39,9 @@ from pipeline.radarseg.render_sequence import open_renderer  # noqa: E402
 from stages.common import load_params  # noqa: E402
 
 
-def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, float, float]:
-    """(IoU per class, labelled share of the mask per class, scans/s) of one sequence at ``params``."""
+def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """([3, classes] IoU, precision, recall; labelled share of the mask per class; scans/s) of one sequence at
+    ``params``."""
     seq = open_sequence(Path(params.data.raw_dir) / sequence, params.data.dataset)
     renderer, _ = open_renderer(seq, params.data.store("labels", sequence), params.render_bev)
     grid = renderer.grid
@@ -59,7 +62,9 @@ def score(params: Params, sequence: str, every: int) -> tuple[np.ndarray, float,
         acc.add(unpool_range(labels.astype(bool), grid.range_pool, R), gt, m)
         share += labels.reshape(len(CLASSES), -1).sum(1)
         n_mask += int(mask.sum())
-    return acc.iou(), share / max(n_mask, 1), len(idx) / elapsed
+    pred = acc.union - acc.gt + acc.inter
+    prf = np.stack([acc.iou(), acc.inter / np.maximum(pred, 1), acc.inter / np.maximum(acc.gt, 1)])
+    return prf, share / max(n_mask, 1), len(idx) / elapsed
 
 
 def _halfwidth(text: str) -> float | dict[str, float]:
@@ -90,6 +95,12 @@ def main() -> None:
     ap.add_argument("--azimuth-halfwidth", nargs="+", type=float, default=None,
                     help="render_bev.label_azimuth_halfwidth_deg values (default: params.yaml's)")
     ap.add_argument("--vote", nargs="+", type=int, default=None, help="render_bev.static_vote values (0/1)")
+    ap.add_argument("--vote-window", nargs="+", type=float, default=None,
+                    help="render_bev.vote_window_ms values (default: params.yaml's)")
+    ap.add_argument("--vote-cell", nargs="+", type=float, default=None,
+                    help="render_bev.vote_cell_m values (default: params.yaml's)")
+    ap.add_argument("--range-behind", nargs="+", type=_halfwidth, default=None,
+                    help="render_bev.label_range_behind_m values, like --range-halfwidth (default: params.yaml's)")
     ap.add_argument("--every", type=int, default=4, help="score every n-th radar scan")
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     args = ap.parse_args()
@@ -102,11 +113,20 @@ def main() -> None:
     ahw = args.azimuth_halfwidth or [base.render_bev.label_azimuth_halfwidth_deg]
     votes = args.vote if args.vote is not None else [int(base.render_bev.static_vote)]
     dopplers = args.doppler if args.doppler is not None else [base.render_bev.doppler_beta_s]
-    head = f"{'accumulate_ms':>13} {'range_hw_m':>14} {'az_hw_deg':>9} {'vote':>4} {'beta_s':>6} | "
-    head += " ".join(f"{'IoU ' + c:>14}" for c in CLASSES) + " | "
+    windows = args.vote_window if args.vote_window is not None else [base.render_bev.vote_window_ms]
+    behinds = args.range_behind or [base.render_bev.label_range_behind_m]
+    cells = args.vote_cell or [base.render_bev.vote_cell_m]
+    head = (f"{'accumulate_ms':>13} {'range_hw_m':>14} {'behind_m':>14} {'az_hw_deg':>9} {'vote':>4} "
+            f"{'window_ms':>9} {'cell_m':>6} {'beta_s':>6} | ")
+    head += " ".join(f"{'IoU/P/R ' + c[:4]:>16}" for c in CLASSES) + " | "
     print(head + " ".join(f"{'share ' + c[:4]:>10}" for c in CLASSES) + " | scans/s")
-    for acc_ms, hw, ah, vote, beta in itertools.product(args.accumulate, rhw, ahw, votes, dopplers):
+    for acc_ms, hw, back, ah, vote, window, cell, beta in itertools.product(
+        args.accumulate, rhw, behinds, ahw, votes, windows, cells, dopplers
+    ):
         p = base.model_copy(deep=True)
+        p.render_bev.vote_cell_m = cell
+        p.render_bev.label_range_behind_m = back
+        p.render_bev.vote_window_ms = window
         p.render_bev.accumulate_static_ms = acc_ms
         p.render_bev.label_range_halfwidth_m = hw
         p.render_bev.label_azimuth_halfwidth_deg = ah
@@ -118,9 +138,9 @@ def main() -> None:
             ious.append(iou)
             shares.append(share)
             rates.append(rate)
-        iou, share = np.mean(ious, 0), np.mean(shares, 0)
-        print(f"{acc_ms:>13.0f} {_fmt(hw):>14} {ah:>9.2f} {vote:>4d} {beta:>6.3f} | "
-              + " ".join(f"{v:>14.3f}" for v in iou)
+        prf, share = np.mean(ious, 0), np.mean(shares, 0)
+        print(f"{acc_ms:>13.0f} {_fmt(hw):>14} {_fmt(back):>14} {ah:>9.2f} {vote:>4d} {window:>9.0f} {cell:>6.2f} {beta:>6.3f} | "
+              + " ".join(f"{prf[0, c]:>6.3f}/{prf[1, c]:.2f}/{prf[2, c]:.2f}" for c in range(len(CLASSES)))
               + " | " + " ".join(f"{v:>10.4f}" for v in share) + f" | {np.mean(rates):7.1f}", flush=True)
 
 

@@ -136,16 +136,17 @@ def test_loss_weights_cannot_both_be_zero(tmp_path):
     assert load_params(p).train.focal_weight == 0.0
 
 
-def test_range_halfwidth_is_one_value_or_one_per_class(tmp_path):
+@pytest.mark.parametrize("key", ["label_range_halfwidth_m", "label_range_behind_m"])
+def test_range_footprints_are_one_value_or_one_per_class(tmp_path, key):
     raw = yaml.safe_load((ROOT / "params.yaml").read_text())
     p = tmp_path / "params.yaml"
     for bad, msg in (({"vehicle": 0.5, "building": 0.25}, "give vehicle, vegetation and building"),
                      ({"vehicle": 0.5, "vegetation": -0.1, "building": 0.25}, "must be >= 0"),
                      (-0.5, "must be >= 0")):
-        raw["render_bev"]["label_range_halfwidth_m"] = bad
+        raw["render_bev"][key] = bad
         p.write_text(yaml.safe_dump(raw))
-        with pytest.raises(ConfigError, match=msg):
+        with pytest.raises(ConfigError, match=f"{key}.*{msg}"):
             load_params(p)
-    raw["render_bev"]["label_range_halfwidth_m"] = 0.4
+    raw["render_bev"][key] = 0.4
     p.write_text(yaml.safe_dump(raw))
-    assert load_params(p).render_bev.label_range_halfwidth_m == 0.4
+    assert getattr(load_params(p).render_bev, key) == 0.4

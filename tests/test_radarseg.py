@@ -98,6 +98,46 @@ def test_render_accumulates_static_classes_only_and_votes():
     assert tie[1].sum() == 9 and tie[2].sum() == 9
 
 
+def test_render_votes_over_a_wider_window_than_it_draws_and_extends_vegetation_behind():
+    from pipeline.radarseg.bev import SequenceRenderer, VoteCells, render_scan
+
+    scan, track, grid, lidar = _static_scene()
+    # the drawing scan calls a point vegetation; two scans 2-3 s away call the same place building
+    draw = lidar(1_100_000, [[7.0, 0.4]], [2])
+    far = [lidar(3_100_000, [[7.2, 0.5]], [3]), lidar(4_100_000, [[7.4, 0.2]], [3])]
+    kw = dict(max_gap_us=200_000, accumulate_us=500_000, footprint_rows=1, footprint_bins=1, vote=True)
+
+    def cells(scans, cell_m=1.0):
+        parts = [VoteCells.of_points(s.world(track), s.label, cell_m, (2, 3)) for s in scans]
+        return VoteCells.merge(parts, cell_m, (2, 3))
+
+    alone, _ = render_scan(scan, [draw, *far], track, track, grid, **kw)
+    assert alone[1].sum() == 9 and alone[2].sum() == 0  # the far scans neither vote nor draw
+    wide, _ = render_scan(scan, [draw], track, track, grid, vote_cells=cells([draw, *far]), **kw)
+    assert wide.sum() == 0  # outvoted 2:1 in its world cell; the voters do not draw
+    tie, _ = render_scan(scan, [draw], track, track, grid, vote_cells=cells([draw, far[0]]), **kw)
+    assert tie[1].sum() == 9  # a 1:1 tie keeps the drawn vegetation
+    apart, _ = render_scan(scan, [draw], track, track, grid, vote_cells=cells([draw, *far], 0.1), **kw)
+    assert apart[1].sum() == 9  # 0.1 m cells: the building points lie in other cells
+    # vegetation 2 bins farther only: 3 rows x bins b - 1 .. b + 3
+    back, _ = render_scan(scan, [draw], track, track, grid, behind_bins=(0, 2, 0), **kw)
+    b = np.flatnonzero(alone[1].any(0))
+    assert back[1].sum() == 15 and np.array_equal(np.flatnonzero(back[1].any(0)), np.arange(b[0], b[-1] + 3))
+    with pytest.raises(ValueError, match="behind_bins: 2 counts"):
+        render_scan(scan, [draw], track, track, grid, behind_bins=(1, 2), **kw)
+    # the sequence renderer draws from the scans near the radar scan and votes with those of the wider window
+    by_t = {s.t_us: s for s in [draw, *far, lidar(9_000_000, [[7.0, 0.4]], [3])]}
+    times = np.array(sorted(by_t))
+    r = SequenceRenderer(grid, track, track, times, lambda j: (by_t[int(times[j])].label, None), None,
+                         max_gap_us=200_000, accumulate_us=500_000, footprint_rows=1, footprint_bins=1, vote=True,
+                         vote_us=3_500_000)
+    r._lidar = lambda j: by_t[int(times[j])]
+    assert r.candidates(scan) == [0] and r.voters(scan) == [0, 1, 2]
+    assert r.render(scan)[1].sum() == 0
+    r.vote_us = 0
+    assert r.voters(scan) == [] and r.render(scan)[1][1].sum() == 9
+
+
 def test_render_moves_labels_to_the_doppler_shifted_range_and_paints_per_class_footprints():
     from pipeline.radarseg.bev import PoseTrack, radar_velocity, render_scan
     from pipeline.radarseg.se3 import inverse

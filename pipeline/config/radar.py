@@ -27,6 +27,11 @@ class RenderBevParams(Section):
         description="each LiDAR point labels the range bins within this distance (m): one value for every "
         "class, or one per class {vehicle: m, vegetation: m, building: m}",
     )
+    label_range_behind_m: float | dict[Literal["vehicle", "vegetation", "building"], float] = Field(
+        0.0,
+        description="... and this much farther in range only (m; the radar sees into a canopy whose face is all "
+        "the LiDAR sees): one value for every class, or one per class",
+    )
     doppler_beta_s: float = Field(
         0.0,
         ge=0,
@@ -45,18 +50,24 @@ class RenderBevParams(Section):
         description="in each footprint-sized cell, static points of the class with fewer points "
         "(vegetation vs building) are dropped: one scan's segmenter error is outvoted by its neighbours",
     )
+    vote_window_ms: float = Field(
+        0.0,
+        ge=0,
+        description="a drawn static point is also dropped when, over every LiDAR scan within this time of the "
+        "radar scan, its world cell holds more points of the other static class (ms; 0 = off)",
+    )
+    vote_cell_m: float = Field(1.0, gt=0, description="side of the world ground-plane cells of that vote (m)")
     compress_level: int = Field(1, ge=0, le=9, description="zstd level of the bev.zarr arrays")
 
     @model_validator(mode="after")
     def _range_order(self) -> RenderBevParams:
-        hw = self.label_range_halfwidth_m
-        values = hw.values() if isinstance(hw, dict) else [hw]
-        if isinstance(hw, dict) and set(hw) != {"vehicle", "vegetation", "building"}:
-            raise ValueError(
-                f"render_bev.label_range_halfwidth_m names {sorted(hw)}: give vehicle, vegetation and building"
-            )
-        if any(v < 0 for v in values):
-            raise ValueError(f"render_bev.label_range_halfwidth_m {hw} must be >= 0")
+        for name in ("label_range_halfwidth_m", "label_range_behind_m"):
+            hw = getattr(self, name)
+            values = hw.values() if isinstance(hw, dict) else [hw]
+            if isinstance(hw, dict) and set(hw) != {"vehicle", "vegetation", "building"}:
+                raise ValueError(f"render_bev.{name} names {sorted(hw)}: give vehicle, vegetation and building")
+            if any(v < 0 for v in values):
+                raise ValueError(f"render_bev.{name} {hw} must be >= 0")
         if self.min_range_m >= self.max_range_m:
             raise ValueError(
                 f"render_bev.min_range_m {self.min_range_m} must be below max_range_m {self.max_range_m}"

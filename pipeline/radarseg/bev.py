@@ -11,7 +11,10 @@ narrow vertical field of view, so one scan samples a canopy in a few dots; the s
 taken from other places along the drive, fill it in. Vehicles move, so they stay nearest-scan only.
 With ``vote`` the accumulated static points are voted per footprint-sized cell: the class with
 fewer points there is dropped (a segmenter's error in one scan, e.g. a building patch called
-vegetation, is outvoted by the scans that got it right; ties keep both). Each class
+vegetation, is outvoted by the scans that got it right; ties keep both). A wider vote (``vote_cells``,
+see :class:`SequenceRenderer`'s ``vote_us``) counts the static points of every LiDAR scan within seconds
+of the radar scan in a grid of the world's ground plane: a canopy seen over 8 s of driving outvotes one
+scan's mistake, while the labels themselves still come only from nearby viewpoints. Each class
 (vehicle, vegetation, building) is projected along height separately, so channels may overlap.
 The supervision mask marks the bins the LiDAR could have seen: range in [min, max) and an
 azimuth with a LiDAR scan within ``max_gap_us``.
@@ -22,7 +25,8 @@ horizontal beam (1.8 deg, two rows) sees a reflector over more than one row, the
 more coarsely than the radar in the synthetic world (1.9 deg vs 0.9 deg), and the radar's range response
 spreads a reflector over several bins. Without it the labels are dotted lines covering a tenth of what
 the radar sees of each object. A wall is a thin reflector and foliage a volume, so their best range
-footprints differ.
+footprints differ; ``behind_bins`` extends a class's footprint farther in range only (the radar sees into
+a canopy whose face is all the LiDAR sees).
 
 An FMCW radar whose chirp couples range and Doppler (Boreas' Navtech) shows every return at
 ``r - beta * v_r``, ``v_r`` the radar's own velocity along the ray (towards the target positive): a wall
@@ -163,16 +167,17 @@ def nearest_azimuth(phi: np.ndarray, azimuth_rad: np.ndarray) -> np.ndarray:
 
 
 def paint_footprint(
-    labels: np.ndarray, c: np.ndarray, a: np.ndarray, b: np.ndarray, rows: int = 0, bins: int = 0
+    labels: np.ndarray, c: np.ndarray, a: np.ndarray, b: np.ndarray, rows: int = 0, bins: int = 0, behind: int = 0
 ) -> None:
-    """Set ``labels[c, a +- rows (circular), b +- bins (clipped)] = 1`` in place for every point."""
+    """Set ``labels[c, a +- rows (circular), b - bins .. b + bins + behind (clipped)] = 1`` in place for
+    every point."""
     C, A, R = labels.shape
     flat = np.unique((c * A + a) * R + b)  # one footprint per occupied bin, not per point
     ca, b = np.divmod(flat, R)
     c, a = np.divmod(ca, A)
-    if rows or bins:
+    if rows or bins or behind:
         da = np.arange(-rows, rows + 1)
-        db = np.arange(-bins, bins + 1)
+        db = np.arange(-bins, bins + behind + 1)
         shape = (len(c), len(da), len(db))
         a = np.broadcast_to(((a[:, None] + da) % A)[:, :, None], shape).reshape(-1)
         b = np.broadcast_to(np.clip(b[:, None] + db, 0, R - 1)[:, None, :], shape).reshape(-1)
@@ -208,6 +213,57 @@ def _transform(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3]
 
 
+@dataclass(frozen=True)
+class VoteCells:
+    """Static-class point counts per cell of a world ground-plane grid (``cell_m`` squares in ENU x/y),
+    summed over many LiDAR scans: ``keys`` [K] sorted cell ids, ``counts`` [K, len(classes)]."""
+
+    cell_m: float
+    classes: tuple[int, ...]
+    keys: np.ndarray
+    counts: np.ndarray
+
+    @staticmethod
+    def key(xyz: np.ndarray, cell_m: float) -> np.ndarray:
+        """[N] int64 cell id of each ENU point (x and y cell indices packed in 32 bits each)."""
+        ij = np.floor(xyz[:, :2] / cell_m).astype(np.int64) + (1 << 31)
+        return (ij[:, 0] << 32) | ij[:, 1]
+
+    @classmethod
+    def of_points(cls, xyz: np.ndarray, label: np.ndarray, cell_m: float, classes: tuple[int, ...]) -> VoteCells:
+        """The counts of one scan's points (``label`` outside ``classes`` are not counted)."""
+        sel = np.isin(label, np.asarray(classes, dtype=label.dtype))
+        k = np.searchsorted(np.asarray(classes), label[sel])
+        keys, inv = np.unique(cls.key(xyz[sel], cell_m), return_inverse=True)
+        counts = np.zeros((len(keys), len(classes)), dtype=np.int32)
+        np.add.at(counts, (inv.reshape(-1), k), 1)
+        return cls(float(cell_m), tuple(classes), keys, counts)
+
+    @classmethod
+    def merge(cls, parts: list[VoteCells], cell_m: float, classes: tuple[int, ...]) -> VoteCells:
+        """The summed counts of ``parts`` (all of the same grid)."""
+        if not parts:
+            return cls(float(cell_m), tuple(classes), np.zeros(0, np.int64), np.zeros((0, len(classes)), np.int32))
+        keys, inv = np.unique(np.concatenate([p.keys for p in parts]), return_inverse=True)
+        counts = np.zeros((len(keys), len(classes)), dtype=np.int32)
+        np.add.at(counts, inv.reshape(-1), np.concatenate([p.counts for p in parts]))
+        return cls(float(cell_m), tuple(classes), keys, counts)
+
+    def wins(self, xyz: np.ndarray, label: np.ndarray) -> np.ndarray:
+        """[N] bool: the point's class has at least as many points in its cell as any other class (a cell
+        the counts do not hold, or a class outside ``classes``, is kept)."""
+        out = np.ones(len(label), dtype=bool)
+        if not len(self.keys) or not len(label):
+            return out
+        key = self.key(xyz, self.cell_m)
+        j = np.clip(np.searchsorted(self.keys, key), 0, len(self.keys) - 1)
+        hit = (self.keys[j] == key) & np.isin(label, np.asarray(self.classes, dtype=label.dtype))
+        k = np.searchsorted(np.asarray(self.classes), label[hit])
+        c = self.counts[j[hit]]
+        out[hit] = c[np.arange(len(k)), k] >= c.max(axis=1)
+        return out
+
+
 def render_scan(
     scan: RadarScan,
     lidar_scans: list[LabelledLidarScan],
@@ -218,22 +274,26 @@ def render_scan(
     max_gap_us: int = 100_000,
     footprint_rows: int = 0,
     footprint_bins: int | tuple[int, ...] = 0,
+    behind_bins: int | tuple[int, ...] = 0,
     accumulate_us: int = 0,
     static_classes: tuple[int, ...] = (2, 3),
     vote: bool = False,
+    vote_cells: VoteCells | None = None,
     doppler_beta_s: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Label channels [3, A, R'] uint8 {0, 1} and supervision mask [A, R'] uint8 {0, 1} for ``scan``.
 
     ``lidar_scans`` are the candidate scans (any order); each azimuth uses the one nearest its time,
     provided it is within ``max_gap_us``. Frames: poses are ``T_enu_radar`` / ``T_enu_lidar``.
-    Each point labels rows ``a +- footprint_rows`` (circularly) and bins ``b +- footprint_bins``
-    (one count, or one per class in channel order), within the supervision mask. ``doppler_beta_s``
+    Each point labels rows ``a +- footprint_rows`` (circularly) and bins ``b - footprint_bins`` to
+    ``b + footprint_bins + behind_bins`` (each one count, or one per class in channel order), within the
+    supervision mask. With ``vote`` the drawn static points vote per footprint-sized polar cell; with
+    ``vote_cells`` a drawn static point also needs at least as many points of its class as of any other
+    static class in its world cell. ``doppler_beta_s``
     moves each point's range by ``-beta * v_r`` as the radar shows it (module docstring).
     """
-    per_class = (footprint_bins,) * len(CLASSES) if np.ndim(footprint_bins) == 0 else tuple(footprint_bins)
-    if len(per_class) != len(CLASSES):
-        raise ValueError(f"footprint_bins: {len(per_class)} counts for {len(CLASSES)} classes")
+    per_class, behind = (_per_class(v, name) for v, name in ((footprint_bins, "footprint_bins"),
+                                                             (behind_bins, "behind_bins")))
     A, Rp = scan.num_azimuths, grid.num_bins
     labels = np.zeros((len(CLASSES), A, Rp), dtype=np.uint8)
     mask = np.zeros((A, Rp), dtype=np.uint8)
@@ -254,12 +314,17 @@ def render_scan(
         return labels, mask
     cls = np.concatenate([s.label for s in lidar_scans])
     src = np.concatenate([np.full(len(s.xyz), j, dtype=np.int64) for j, s in enumerate(lidar_scans)])
+    is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
+    if vote_cells is not None:  # the wide vote, in the world frame: drop the outvoted static points up front
+        keep = np.ones(len(cls), dtype=bool)
+        keep[is_static] = vote_cells.wins(xyz[is_static], cls[is_static])
+        xyz, cls, src, is_static = xyz[keep], cls[keep], src[keep], is_static[keep]
     p_local = xyz @ origin[:3, :3].T + origin[:3, 3]  # radar frame at scan time
     # drop points far outside the supervised ring before the per-azimuth work (margin: 5 m of ego
     # motion within one sweep, more than 15 m/s x 0.25 s)
     r0 = np.hypot(p_local[:, 0], p_local[:, 1])
     near_ring = (r0 >= grid.min_range_m - 5.0) & (r0 < grid.max_range_m + 5.0)
-    p_local, cls, src = p_local[near_ring], cls[near_ring], src[near_ring]
+    p_local, cls, src, is_static = p_local[near_ring], cls[near_ring], src[near_ring], is_static[near_ring]
     # first guess of the azimuth from the scan-time frame, then move each point to its azimuth's time
     a0 = nearest_azimuth(np.arctan2(p_local[:, 1], p_local[:, 0]), az)
     T_local_radar = radar_track.at(az_t, origin)  # [A, 4, 4] radar at each azimuth time, local frame
@@ -273,18 +338,25 @@ def render_scan(
         r = r - doppler_beta_s * np.einsum("ni,ni->n", ray, v_radar[a])
     b = np.floor(r / grid.bin_size_m).astype(np.int64)
     from_scan = src == nearest[a]
-    is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     if accumulate_us > 0:  # static classes also from every scan within accumulate_us of the azimuth
         from_scan |= is_static & (np.abs(cand_t[src] - az_t[a]) <= accumulate_us)
     ok = from_scan & seen[a] & (r >= grid.min_range_m) & (r < grid.max_range_m) & (b < Rp)
     if vote:  # cells as large as the widest static footprint
         cell = (2 * footprint_rows + 1, 2 * int(max(per_class[c - 1] for c in static_classes)) + 1)
         ok &= static_vote(cls, a, b, ok & is_static, Rp, static_classes, *cell)
-    for c, bins in enumerate(per_class):
+    for c, (bins, back) in enumerate(zip(per_class, behind, strict=True)):
         sel = ok & (cls == c + 1)
-        paint_footprint(labels, np.full(int(sel.sum()), c), a[sel], b[sel], footprint_rows, int(bins))
+        paint_footprint(labels, np.full(int(sel.sum()), c), a[sel], b[sel], footprint_rows, int(bins), int(back))
     labels &= mask[None]
     return labels, mask
+
+
+def _per_class(value: int | tuple[int, ...], name: str) -> tuple[int, ...]:
+    """One bin count for every class, or one per class in channel order."""
+    out = (value,) * len(CLASSES) if np.ndim(value) == 0 else tuple(value)
+    if len(out) != len(CLASSES):
+        raise ValueError(f"{name}: {len(out)} counts for {len(CLASSES)} classes")
+    return out
 
 
 def radar_velocity(
@@ -321,12 +393,17 @@ class SequenceRenderer:
         max_gap_us: int = 100_000,
         footprint_rows: int = 0,
         footprint_bins: int | tuple[int, ...] = 0,
+        behind_bins: int | tuple[int, ...] = 0,
         accumulate_us: int = 0,
         vote: bool = False,
+        vote_us: int = 0,
+        vote_cell_m: float = 1.0,
         doppler_beta_s: float = 0.0,
     ):
-        self.accumulate_us, self.vote = int(accumulate_us), bool(vote)
-        self.footprint_rows, self.footprint_bins = int(footprint_rows), footprint_bins
+        self.accumulate_us, self.vote, self.vote_us = int(accumulate_us), bool(vote), int(vote_us)
+        self.vote_cell_m = float(vote_cell_m)
+        self._cells: dict[int, VoteCells] = {}
+        self.footprint_rows, self.footprint_bins, self.behind_bins = int(footprint_rows), footprint_bins, behind_bins
         self.doppler_beta_s = float(doppler_beta_s)
         self.grid, self.radar_track, self.lidar_track = grid, radar_track, lidar_track
         self.labels_t_us = np.asarray(labels_t_us, dtype=np.int64)
@@ -343,17 +420,35 @@ class SequenceRenderer:
 
     def candidates(self, scan: RadarScan) -> list[int]:
         """Labelled LiDAR scans within ``max_gap_us`` of any azimuth of ``scan``."""
-        reach = max(self.max_gap_us, self.accumulate_us)
+        return self._within(scan, max(self.max_gap_us, self.accumulate_us))
+
+    def voters(self, scan: RadarScan) -> list[int]:
+        """Labelled LiDAR scans within ``vote_us`` of any azimuth of ``scan`` (none with ``vote_us`` 0)."""
+        return self._within(scan, self.vote_us) if self.vote_us > 0 else []
+
+    def _within(self, scan: RadarScan, reach: int) -> list[int]:
         lo = int(scan.azimuth_t_us.min()) - reach
         hi = int(scan.azimuth_t_us.max()) + reach
         i0, i1 = np.searchsorted(self.labels_t_us, [lo, hi + 1])
         return list(range(int(i0), int(i1)))
 
+    def _vote_cells(self, j: int) -> VoteCells:
+        if j not in self._cells:
+            s = self._lidar(j)
+            self._cells[j] = VoteCells.of_points(s.world(self.lidar_track), s.label, self.vote_cell_m, (2, 3))
+        return self._cells[j]
+
     def render(self, scan: RadarScan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(power [A, R'] uint8, labels [3, A, R'] uint8, mask [A, R'] uint8) of one radar scan."""
-        cand = self.candidates(scan)
-        for j in [j for j in self._cache if j not in cand]:
+        cand, vote = self.candidates(scan), self.voters(scan)
+        keep = set(cand) | set(vote)  # a voting scan stays loaded until it has drawn too
+        for j in [j for j in self._cache if j not in keep]:
             del self._cache[j]
+        cells = None
+        if vote:
+            for j in [j for j in self._cells if j not in vote]:
+                del self._cells[j]
+            cells = VoteCells.merge([self._vote_cells(j) for j in vote], self.vote_cell_m, (2, 3))
         labels, mask = render_scan(
             scan,
             [self._lidar(j) for j in cand],
@@ -363,8 +458,10 @@ class SequenceRenderer:
             max_gap_us=self.max_gap_us,
             footprint_rows=self.footprint_rows,
             footprint_bins=self.footprint_bins,
+            behind_bins=self.behind_bins,
             accumulate_us=self.accumulate_us,
             vote=self.vote,
+            vote_cells=cells,
             doppler_beta_s=self.doppler_beta_s,
         )
         return pool_power(scan.power, self.grid.range_pool), labels, mask

@@ -15,7 +15,8 @@ from pipeline.store import Ragged, open_store
 
 
 def range_footprint_bins(halfwidth_m: float | dict[str, float], bin_size_m: float) -> int | tuple[int, ...]:
-    """``render_bev.label_range_halfwidth_m`` in pooled bins: one count, or one per class in channel order."""
+    """``render_bev.label_range_halfwidth_m`` (or ``label_range_behind_m``) in pooled bins: one count, or one per
+    class in channel order."""
     if isinstance(halfwidth_m, dict):
         return tuple(int(round(halfwidth_m[c] / bin_size_m)) for c in CLASSES)
     return int(round(halfwidth_m / bin_size_m))
@@ -86,8 +87,11 @@ def open_renderer(seq, labels_path: Path, cfg: RenderBevParams) -> tuple[Sequenc
         max_gap_us=int(cfg.max_gap_ms * 1000),
         footprint_rows=int(round(cfg.label_azimuth_halfwidth_deg / (360.0 / first.num_azimuths))),
         footprint_bins=range_footprint_bins(cfg.label_range_halfwidth_m, grid.bin_size_m),
+        behind_bins=range_footprint_bins(cfg.label_range_behind_m, grid.bin_size_m),
         accumulate_us=int(cfg.accumulate_static_ms * 1000),
         vote=cfg.static_vote,
+        vote_us=int(cfg.vote_window_ms * 1000),
+        vote_cell_m=cfg.vote_cell_m,
         doppler_beta_s=cfg.doppler_beta_s,
     )
     return renderer, first
