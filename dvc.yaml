@@ -133,8 +133,11 @@ stages:
         - render_bev.time_quantum_us
         - render_bev.label_azimuth_halfwidth_deg
         - render_bev.label_range_halfwidth_m
+        - render_bev.label_range_behind_m
         - render_bev.accumulate_static_ms
         - render_bev.static_vote
+        - render_bev.vote_window_ms
+        - render_bev.vote_cell_m
         - render_bev.doppler_beta_s
         - render_bev.compress_level
       outs:

@@ -99,3 +99,18 @@ def test_only_git_tracked_outputs_skip_the_dvc_cache():
         real = params[section][key] if section else path
         tracked = subprocess.run(["git", "ls-files", "--error-unmatch", real], capture_output=True).returncode == 0
         assert tracked, f"{name}: output {real} has cache: false but git does not track it (a queued experiment reruns it)"
+
+
+def test_a_stage_that_lists_its_parameters_one_by_one_lists_all_of_them():
+    """A stage names its params.yaml section whole or every field of it: a field left out of the list is a
+    parameter that changes the stage's output without DVC rerunning it (render_bev's vote once was)."""
+    params = Params()
+    for name, stage in _stages().items():
+        section = getattr(params, name, None)
+        if section is None or not hasattr(type(section), "model_fields"):
+            continue
+        listed = [p for p in stage.get("do", stage).get("params", []) if isinstance(p, str)]
+        if name in listed:
+            continue
+        missing = [f for f in type(section).model_fields if f"{name}.{f}" not in listed]
+        assert not missing, f"dvc.yaml stage {name} lists some of its parameters but not {missing}"
