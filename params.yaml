@@ -312,6 +312,17 @@ render_bev:
     vehicle: 0.5
     vegetation: 0.5
     building: 0.25
+  label_range_behind_m:      # ... and this much farther in range only (m; one value or per class): the radar sees
+                             # into a canopy whose face is all the LiDAR sees (its returns fade over metres behind).
+                             # Labels vs the radar truth on data.val (`python bench/bev_label_quality.py --accumulate
+                             # 500 --vote-window 8000 --vote-cell 2 --range-behind 0 0/0.25/0 0/0.5/0 0/1/0`),
+                             # vegetation IoU / precision / recall: 0 0.310/0.51/0.45, 0.25 0.322, 0.5 0.334/0.47/0.54,
+                             # 1.0 0.330/0.42/0.60. The network trained on them (vote_window_ms 0), vs the radar truth
+                             # on data.val (`python bench/eval_model.py --truth`), vehicle / vegetation / building IoU:
+                             # 0 m 0.267/0.372/0.436, 0.5 m 0.267/0.387/0.450
+    vehicle: 0.0
+    vegetation: 0.5
+    building: 0.0
   doppler_beta_s: 0.049      # labels drawn where the radar shows them: at r - beta * v_r, v_r the radar's velocity along
                              # the ray (INS track). 0.049 s is Boreas' Navtech (utiasASRL steam_icp; the simulator's
                              # value); 0 = at the geometric range. A moving target's own velocity is not known, so only
@@ -323,6 +334,19 @@ render_bev:
                              # labels vs radar truth, vegetation + building IoU): 0.395, 0.602, 0.623, 0.602
   static_vote: true          # per footprint cell, the static class with fewer accumulated points is dropped
                              # (outvotes one scan's segmenter errors; bench/bev_label_quality.py)
+  vote_window_ms: 0.0        # ... and a drawn static point is dropped when, over every LiDAR scan within this time of
+                             # the radar scan (ms), its world cell of vote_cell_m holds more points of the other static
+                             # class (0 = off). It makes better labels and a worse network, so it is off. Labels vs the
+                             # radar truth on data.val (`python bench/bev_label_quality.py --accumulate 500
+                             # --vote-window 0 4000 8000 16000 --vote-cell 0.5 1 2 --range-behind 0/0.5/0`), vegetation
+                             # / building IoU: off 0.276/0.440; 4 s (2 m) 0.323/0.454; 8 s 0.322/0.449 (0.5 m),
+                             # 0.328/0.452 (1 m), 0.334/0.456 (2 m), 0.336/0.456 (3 m), 0.333/0.459 (4 m); 16 s (2 m)
+                             # 0.336/0.457. The network trained on the 8 s / 2 m labels, vs the radar truth on data.val
+                             # (`python bench/eval_model.py --truth`), vehicle / vegetation / building IoU: 0.261 /
+                             # 0.299 / 0.473 against 0.267 / 0.387 / 0.450 with the vote off. (The simulated segmenter
+                             # draws its errors anew for every scan, the case the vote suits best; a real network
+                             # repeats some of its mistakes from one viewpoint to the next)
+  vote_cell_m: 2.0           # side of those world cells (m; ground plane): 2 m, where the label figures above level off
   compress_level: 1          # zstd level of bev.zarr (1: fast, nearly as small on sparse labels)
 
 train:
