@@ -25,6 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from pipeline.io.groundtruth import read_radar_mask_png  # noqa: E402
 from pipeline.radarseg import CLASSES  # noqa: E402
 from pipeline.radarseg.data import load_sets, open_bev  # noqa: E402
 from pipeline.radarseg.evaluate import SequenceEvaluation  # noqa: E402
@@ -52,14 +53,8 @@ def main() -> None:
     def truth(s: str, bev) -> list:
         if not args.truth:
             return [None] * len(bev)
-        from PIL import Image
-
         gt_dir = Path(params.data.raw_dir) / s / "groundtruth" / "radar"
-        files = [gt_dir / f"{int(t)}.png" for t in bev.t_us]
-        missing = [f for f in files if not f.exists()]
-        if missing:
-            raise SystemExit(f"--truth: {missing[0]} does not exist ({len(missing)} scans of {s} have no ground truth)")
-        return [np.asarray(Image.open(f)) for f in files]
+        return [read_radar_mask_png(gt_dir / f"{int(t)}.png") for t in bev.t_us]  # names a missing file
 
     for s in params.data.val:
         bev = open_bev(params.data.store("bev", s))

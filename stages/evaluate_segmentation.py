@@ -45,9 +45,9 @@ def _init(params_path: str, sequence: str) -> None:
 def _one(i: int):
     """The IoU counts of scan i (a SequenceEvaluation of one scan)."""
     import numpy as np
-    from PIL import Image
 
     from pipeline.errors import DataFormatError
+    from pipeline.io.groundtruth import read_radar_mask_png
     from pipeline.radarseg.evaluate import SequenceEvaluation
 
     w = _W
@@ -56,7 +56,7 @@ def _one(i: int):
     gt = None
     gt_file = w["gt_dir"] / f"{int(w['t_us'][i])}.png"
     if gt_file.exists():
-        gt = np.asarray(Image.open(gt_file))
+        gt = read_radar_mask_png(gt_file)
         if gt.shape[0] != power.shape[0]:
             raise DataFormatError(gt_file, f"ground truth {gt.shape} does not match the radar's azimuths")
     ev = SequenceEvaluation()

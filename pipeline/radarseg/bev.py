@@ -45,6 +45,8 @@ from pipeline.io.radar_png import RadarScan
 from pipeline.radarseg import CLASSES
 from pipeline.radarseg.se3 import interpolate_poses, inverse
 
+STATIC_CLASSES = (2, 3)  # label ids of vegetation and building: placed by the INS poses, accumulated and voted
+
 
 @dataclass(frozen=True)
 class PolarGrid:
@@ -276,7 +278,7 @@ def render_scan(
     footprint_bins: int | tuple[int, ...] = 0,
     behind_bins: int | tuple[int, ...] = 0,
     accumulate_us: int = 0,
-    static_classes: tuple[int, ...] = (2, 3),
+    static_classes: tuple[int, ...] = STATIC_CLASSES,
     vote: bool = False,
     vote_cells: VoteCells | None = None,
     doppler_beta_s: float = 0.0,
@@ -314,11 +316,10 @@ def render_scan(
         return labels, mask
     cls = np.concatenate([s.label for s in lidar_scans])
     src = np.concatenate([np.full(len(s.xyz), j, dtype=np.int64) for j, s in enumerate(lidar_scans)])
-    is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     if vote_cells is not None:  # the wide vote, in the world frame: drop the outvoted static points up front
-        keep = np.ones(len(cls), dtype=bool)
-        keep[is_static] = vote_cells.wins(xyz[is_static], cls[is_static])
-        xyz, cls, src, is_static = xyz[keep], cls[keep], src[keep], is_static[keep]
+        keep = vote_cells.wins(xyz, cls)  # other classes are kept
+        xyz, cls, src = xyz[keep], cls[keep], src[keep]
+    is_static = np.isin(cls, np.asarray(static_classes, dtype=cls.dtype))
     p_local = xyz @ origin[:3, :3].T + origin[:3, 3]  # radar frame at scan time
     # drop points far outside the supervised ring before the per-azimuth work (margin: 5 m of ego
     # motion within one sweep, more than 15 m/s x 0.25 s)
@@ -435,7 +436,7 @@ class SequenceRenderer:
     def _vote_cells(self, j: int) -> VoteCells:
         if j not in self._cells:
             s = self._lidar(j)
-            self._cells[j] = VoteCells.of_points(s.world(self.lidar_track), s.label, self.vote_cell_m, (2, 3))
+            self._cells[j] = VoteCells.of_points(s.world(self.lidar_track), s.label, self.vote_cell_m, STATIC_CLASSES)
         return self._cells[j]
 
     def render(self, scan: RadarScan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -448,7 +449,7 @@ class SequenceRenderer:
         if vote:
             for j in [j for j in self._cells if j not in vote]:
                 del self._cells[j]
-            cells = VoteCells.merge([self._vote_cells(j) for j in vote], self.vote_cell_m, (2, 3))
+            cells = VoteCells.merge([self._vote_cells(j) for j in vote], self.vote_cell_m, STATIC_CLASSES)
         labels, mask = render_scan(
             scan,
             [self._lidar(j) for j in cand],
