@@ -1,4 +1,4 @@
-"""Which mask errors cost semantic odometry: CFEAR-3 + gyro on building-only radar under masks of known quality.
+"""Which mask errors cost semantic odometry: CFEAR-3 (+ gyro) on building-only radar under masks of known quality.
 
 Issue 13 asks why a model with a higher IoU gave a semantic odometry that gained less. This diagnostic
 runs the ``only_building_imu`` odometry (CFEAR-3 with the gyro prior, params.yaml settings) on the
@@ -23,9 +23,10 @@ validation drives with the radar masked by:
 
 For each it prints the mask's building IoU against the truth (raw bins, whole range), the share of
 the scan's k strongest returns it keeps, and the KITTI translational drift (%) as ``evaluate_odometry``
-computes it. Only ``data.val`` drives (or ``--drives``); never the test drives.
+computes it. ``--no-gyro`` runs ``only_building`` instead (no gyro prior: the rotation comes from the
+registration alone). Only ``data.val`` drives (or ``--drives``); never the test drives.
 
-    PYTHONPATH=$PWD python bench/diag_masks.py [--drives SEQ ...] [--max-scans N]
+    PYTHONPATH=$PWD python bench/diag_masks.py [--drives SEQ ...] [--max-scans N] [--no-gyro]
 """
 
 from __future__ import annotations
@@ -106,6 +107,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--model-dir", type=Path, default=ROOT / "data/models/unet")
     ap.add_argument("--drives", nargs="+", help="drives to use (default: data.val)")
     ap.add_argument("--max-scans", type=int, default=0, help="first N scans of each drive (0: all)")
+    ap.add_argument("--masks", nargs="+", choices=MASKS, metavar="MASK", help=f"only these masks (default: all of {MASKS})")
+    ap.add_argument("--no-gyro", action="store_true", help="the only_building variant: CFEAR-3 without the gyro prior")
     args = ap.parse_args(argv)
     p = load_params(args.params)
     drives = args.drives or list(p.data.val)
@@ -118,14 +121,15 @@ def main(argv: list[str] | None = None) -> dict:
     cfg = cfear_config(p.odometry)
     o = p.odometry
     ev = p.evaluate_odometry
-    results: dict[str, dict[str, list]] = {m: {"iou": [], "kept": [], "drift": []} for m in MASKS}
+    masks = [m for m in MASKS if m in (args.masks or MASKS)]
+    results: dict[str, dict[str, list]] = {m: {"iou": [], "kept": [], "drift": []} for m in masks}
     with tempfile.TemporaryDirectory() as d:
         base = yaml.safe_load(Path(args.params).read_text())
         base["data"].update(raw_dir=str(raw_dir), work_dir=f"{d}/work")
         pfile = Path(d) / "params.yaml"
         pfile.write_text(yaml.safe_dump(base))
         for s in drives:
-            print(f"{s}: segment_radar, then odometry on {len(MASKS)} masks in lock-step ...", file=sys.stderr,
+            print(f"{s}: segment_radar, then odometry on {len(masks)} masks in lock-step ...", file=sys.stderr,
                   flush=True)
             with contextlib.redirect_stderr(io.StringIO()):
                 segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
@@ -145,11 +149,11 @@ def main(argv: list[str] | None = None) -> dict:
             priors = gyro_priors(seq.imu(), seq.T_radar_lidar(), seq.T_applanix_lidar(), times,
                                  estimate_bias_from_start=o.gyro_bias_from_start, min_still_s=o.gyro_min_still_s,
                                  bias_prior_rps=o.gyro_bias_prior_rps)[:n]
-            odos = {m: CfearOdometry(cfg) for m in MASKS}  # in lock-step: each scan decoded once
-            poses: dict[str, list] = {m: [] for m in MASKS}
-            inter = {m: 0 for m in MASKS}
-            union = {m: 0 for m in MASKS}
-            kept = {m: [] for m in MASKS}
+            odos = {m: CfearOdometry(cfg) for m in masks}  # in lock-step: each scan decoded once
+            poses: dict[str, list] = {m: [] for m in masks}
+            inter = {m: 0 for m in masks}
+            union = {m: 0 for m in masks}
+            kept = {m: [] for m in masks}
             for i in range(n):
                 scan = seq.radar(i)
                 power = scan.power
@@ -162,22 +166,25 @@ def main(argv: list[str] | None = None) -> dict:
                 r_m = (np.arange(power.shape[1]) + 0.5) * scan.resolution_m
                 inside = np.broadcast_to(r_m < p.render_bev.max_range_m, power.shape)
                 rows, cols = kstrongest_indices(power, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, scan.resolution_m))
-                for m, mask in masks_of(net, truth, inside, pool, bits, net_bins(i, power.shape, "vehicle")).items():
+                every = masks_of(net, truth, inside, pool, bits, net_bins(i, power.shape, "vehicle"))
+                for m in masks:
+                    mask = every[m]
                     inter[m] += int(np.count_nonzero(mask & truth))
                     union[m] += int(np.count_nonzero(mask | truth))
                     kept[m].append(float(mask[rows, cols].mean()) if len(rows) else float("nan"))
-                    prior = float(priors[i]) if np.isfinite(priors[i]) else None
+                    prior = float(priors[i]) if np.isfinite(priors[i]) and not args.no_gyro else None
                     poses[m].append(odos[m].step(dataclasses.replace(scan, power=power * mask), prior))
-            for m in MASKS:
+            for m in masks:
                 out = Path(d) / "odom" / m.replace(" ", "_").replace(",", "") / f"{s}.txt"
                 write_boreas_odometry(out, np.asarray(times[:n], np.int64), np.asarray(poses[m]))
                 v, kind = drift_pct(raw_dir, p.data.dataset, s, out, ev.step, ev.planar)
                 results[m]["iou"].append(inter[m] / max(union[m], 1))
                 results[m]["kept"].append(float(np.nanmean(kept[m])))
                 results[m]["drift"].append(v)
-    print(f"drives: {', '.join(drives)}; only_building_imu odometry (CFEAR-3 + gyro prior) on building-masked radar")
+    variant = "only_building odometry (CFEAR-3, no gyro)" if args.no_gyro else "only_building_imu odometry (CFEAR-3 + gyro prior)"
+    print(f"drives: {', '.join(drives)}; {variant} on building-masked radar")
     print(f"{'mask':40s} {'building IoU':>12s} {'k-strongest kept':>17s} {'drift %':>9s}   (per drive)")
-    for m in MASKS:
+    for m in masks:
         r = results[m]
         print(f"{m:40s} {np.mean(r['iou']):12.3f} {np.mean(r['kept']):17.3f} {np.mean(r['drift']):9.4f}   "
               + ", ".join(f"{v:.4f}" for v in r["drift"]))
