@@ -351,6 +351,10 @@ render_bev:
 
 train:
   seed: 0                    # seeds the initial weights and the window sampling
+                             # The seed alone moves data.val IoU (python bench/eval_model.py --truth), vehicle/vegetation/
+                             # building, vs labels: seed 0 0.392/0.321/0.520, seed 1 0.404/0.329/0.521 (their mean
+                             # probability 0.404/0.330/0.525); vs the radar truth 0.267/0.387/0.450 and 0.197/0.370/0.456:
+                             # differences of that size between two settings are noise
   lr: 1.0e-3                 # AdamW peak learning rate (the paper: 1e-4). Chosen on data.val: train each candidate
                              # (`dvc exp run -S train.lr=1e-4`, or `python -m stages.train --params P --out-dir M`),
                              # then `python bench/eval_model.py M1 M2 ...`. Rechecked with the current labels, val IoU
@@ -368,6 +372,8 @@ train:
                              # 0.521 (11 min). Kept: twice the training time would take make repro past 25 min
   batch_size: 8              # range windows per step, summed over all processes
   window_bins: 64            # training window along range, in pooled bins, inside LiDAR range
+                             # (128 with batch_size 4, the same bins per step: data.val vs labels 0.372/0.324/0.523, vs
+                             # the radar truth 0.283/0.283/0.496, vegetation lost: kept 64)
   focal_weight: 1.0          # loss = focal_weight * focal + dice_weight * dice (the paper: 1 + 1; SPEC: neither
   dice_weight: 1.0           # alone works). 0 turns one off: the focal-only / dice-only ablations
   focal_alpha: 0.25          # focal loss weight of positives (negative disables). On data.val (bench/eval_model.py),
