@@ -334,16 +334,18 @@ render_bev:
                              # labels vs radar truth, vegetation + building IoU): 0.395, 0.602, 0.623, 0.602
   static_vote: true          # per footprint cell, the static class with fewer accumulated points is dropped
                              # (outvotes one scan's segmenter errors; bench/bev_label_quality.py)
-  vote_window_ms: 0.0        # ... and a drawn static point is dropped when, over every LiDAR scan within this time of
+  vote_window_ms: 8000.0     # ... and a drawn static point is dropped when, over every LiDAR scan within this time of
                              # the radar scan (ms), its world cell of vote_cell_m holds more points of the other static
-                             # class (0 = off). It makes better labels and a worse network, so it is off. Labels vs the
-                             # radar truth on data.val (`python bench/bev_label_quality.py --accumulate 500
-                             # --vote-window 0 4000 8000 16000 --vote-cell 0.5 1 2 --range-behind 0/0.5/0`), vegetation
-                             # / building IoU: off 0.276/0.440; 4 s (2 m) 0.323/0.454; 8 s 0.322/0.449 (0.5 m),
-                             # 0.328/0.452 (1 m), 0.334/0.456 (2 m), 0.336/0.456 (3 m), 0.333/0.459 (4 m); 16 s (2 m)
-                             # 0.336/0.457. The network trained on the 8 s / 2 m labels, vs the radar truth on data.val
-                             # (`python bench/eval_model.py --truth`), vehicle / vegetation / building IoU: 0.261 /
-                             # 0.299 / 0.473 against 0.267 / 0.387 / 0.450 with the vote off. (The simulated segmenter
+                             # class (0 = off). Labels vs the radar truth on data.val (`python bench/bev_label_quality.py
+                             # --accumulate 500 --vote-window 0 4000 8000 16000 --vote-cell 0.5 1 2 --range-behind
+                             # 0/0.5/0`), vegetation / building IoU: off 0.276/0.440; 4 s (2 m) 0.323/0.454; 8 s
+                             # 0.322/0.449 (0.5 m), 0.328/0.452 (1 m), 0.334/0.456 (2 m), 0.336/0.456 (3 m), 0.333/0.459
+                             # (4 m); 16 s (2 m) 0.336/0.457. The network trained on them, two seeds (train.seed 0 / 1),
+                             # on data.val (`python bench/eval_model.py --truth`), vehicle / vegetation / building IoU vs
+                             # the radar truth: off 0.267/0.387/0.450 and 0.197/0.370/0.456 (mean over classes 0.355);
+                             # 8 s / 2 m 0.261/0.299/0.473 and 0.278/0.370/0.499 (0.364): vegetation lower (its seeds
+                             # scatter by 0.071), vehicle and building higher. Vs its labels: off 0.392/0.321/0.520 and
+                             # 0.404/0.329/0.521; 8 s 0.373/0.370/0.535 and 0.402/0.381/0.542. (The simulated segmenter
                              # draws its errors anew for every scan, the case the vote suits best; a real network
                              # repeats some of its mistakes from one viewpoint to the next)
   vote_cell_m: 2.0           # side of those world cells (m; ground plane): 2 m, where the label figures above level off
@@ -400,13 +402,17 @@ segment_radar:
                              # on data.val by `python bench/tune_class_threshold.py`: every class's IoU is within
                              # 0.005 of its best over 0.2-0.8 (vehicle 0.353 vs 0.357 at 0.2, vegetation 0.279 vs
                              # 0.279 at 0.4, building 0.504 vs 0.509 at 0.3): not a lever
-  mask_threshold: 0.7        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
+  mask_threshold: 0.5        # ... and stays in the masked radar images odometry reads (null: threshold). Chosen on
                              # data.val by `python bench/tune_mask_threshold.py --variant only_building_imu --grid
                              # mask_threshold=0.5,0.7` (then 0.8,0.9) with the model trained with the rain drive:
                              # drift of only_building_imu 0.3 0.2085, 0.5 0.1985, 0.7 0.1770, 0.8 0.1797, 0.9 0.1919 %
                              # (the model trained without it: 0.1 0.2157, 0.3 0.1817, 0.5 0.1897, 0.7 0.1966 %)
                              # Rechecked with the Doppler/thin-wall labels' model (same command, 0.5,0.7,0.9): 0.2137,
                              # 0.2073, 0.2154 %: 0.7 kept
+                             # With the vote-label model (render_bev.vote_window_ms 8000), --only mask_threshold, drift of
+                             # only_building_imu at 0.3 / 0.5 / 0.7 / 0.9: 0.1983 / 0.1966 / 0.2084 / 0.2097 %; the second
+                             # seed's model (train.seed 1, --model-dir) 0.3 / 0.5 / 0.7: 0.2110 / 0.2083 / 0.2102 %: both
+                             # best at 0.5, so 0.5
   mask_dilate_m: 0.0         # widen each kept run of bins by this along range (m), so a wall's returns spread around
                              # its thin predicted line stay. On data.val (`python bench/tune_mask_threshold.py --only
                              # mask_dilate_m --grid mask_dilate_m=0,0.25,0.5,1.0`), only_building_imu drift: 0 0.2073,
