@@ -167,12 +167,12 @@ def main(argv: list[str] | None = None) -> dict:
                 inside = np.broadcast_to(r_m < p.render_bev.max_range_m, power.shape)
                 rows, cols = kstrongest_indices(power, cfg.k, cfg.z_min, min_bin_for(cfg.min_range_m, scan.resolution_m))
                 every = masks_of(net, truth, inside, pool, bits, net_bins(i, power.shape, "vehicle"))
+                prior = float(priors[i]) if np.isfinite(priors[i]) and not args.no_gyro else None
                 for m in masks:
                     mask = every[m]
                     inter[m] += int(np.count_nonzero(mask & truth))
                     union[m] += int(np.count_nonzero(mask | truth))
                     kept[m].append(float(mask[rows, cols].mean()) if len(rows) else float("nan"))
-                    prior = float(priors[i]) if np.isfinite(priors[i]) and not args.no_gyro else None
                     poses[m].append(odos[m].step(dataclasses.replace(scan, power=power * mask), prior))
             for m in masks:
                 out = Path(d) / "odom" / m.replace(" ", "_").replace(",", "") / f"{s}.txt"
