@@ -57,10 +57,12 @@ GRID = {
     "continuity.up_weight": [1.0, 2.0, 4.0],
     "continuity.down_weight": [0.05, 0.2, 0.5],
     "continuity.bonus_m": [0.0, 0.5, 1.0],
+    "continuity.reach_m": [0.0, 1.0, 2.0],
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
-          "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0)}
+          "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
+          "continuity.reach_m": (0.0, 8.0)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 

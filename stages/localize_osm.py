@@ -171,6 +171,10 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
     rej = sum(r.rejected for r in logs)
     log.info("%s %s: %d scans in %.1f s (%.1f scans/s), %d registered, %d rejected, %d on odometry only",
              sequence, variant, len(logs), dt, len(logs) / max(dt, 1e-9), reg, rej, sum(r.odometry_only for r in logs))
+    if var.continuity:
+        changed = [r.continuity_changed for r in logs]
+        log.info("%s %s: continuity changed %d associations in %d of %d scans", sequence, variant, sum(changed),
+                 sum(c > 0 for c in changed), len(logs))
 
     out = Path(p.out_dir) / variant
     aux = out / sequence

@@ -131,6 +131,26 @@ def test_continuity_changes_an_ambiguous_association():
     assert a.wall[0] == far and tr.changed == 1 and near != far
 
 
+def test_continuity_reach_keeps_a_tracked_wall_beyond_the_gate():
+    from pipeline.localization.registration import Association
+
+    walls = walls_from_rings([box(0, 20, 100, 10)])  # one street-facing wall at y = 15, normal (0, -1)
+    wall = int(np.argmin(np.abs(walls.p0[:, 1] - 15) + np.abs(walls.normal[:, 1] + 1)))
+    xy, nrm = np.array([[10.0, 12.0], [20.0, 12.2]]), np.array([[0.0, -1.0], [0.0, -1.0]])  # 3 m short of it
+    reg = RegistrationParams()
+    assert reg.max_distance_m < 2.9
+    for reach, expect in ((0.0, 0), (2.0, 2)):
+        tr = ContinuityTracker(ContinuityParams(reach_m=reach), len(walls))
+        a, _ = tr.associate(walls, xy, nrm, np.array([1, 1], np.int8), reg)
+        assert len(a) == 0  # untracked: the gate alone decides, whatever the reach
+        tr.update(Association(np.array([0]), np.array([wall]), np.array([0.0])), np.array([1], np.int8))
+        a, _ = tr.associate(walls, xy, nrm, np.array([1, 1], np.int8), reg)
+        assert len(a) == expect and tr.changed == expect and set(a.wall.tolist()) <= {wall}
+        # a point measured on the other side gets no reach from the tracked wall
+        a, _ = tr.associate(walls, xy, nrm, np.array([-1, -1], np.int8), reg)
+        assert len(a) == 0
+
+
 def test_ekf_predict_and_update():
     cfg = FilterParams()
     f = PoseEkf(np.array([0.0, 0.0, np.pi / 2]), cfg)

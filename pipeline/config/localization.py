@@ -81,6 +81,8 @@ class ContinuityParams(Section):
     up_weight: float = Field(2.0, ge=1, description="weight of a point on a tracked wall, same side")
     down_weight: float = Field(0.2, gt=0, le=1, description="weight of a point whose side contradicts the track")
     bonus_m: float = Field(0.5, ge=0, description="a tracked, same-side wall counts this much nearer in association")
+    reach_m: float = Field(
+        0.0, ge=0, description="a tracked, same-side wall stays a candidate this much beyond the association gate")
 
 
 class LocalizationVariant(Section):

@@ -5,8 +5,12 @@ A track is a wall that a registration used within the last ``memory_scans`` scan
 measured side (the sign of its y in the vehicle frame: a measurement, not the pose estimate)
 agrees with a tracked wall's side prefers that wall (``bonus_m`` nearer) and weighs ``up_weight``;
 a point that would pair with a tracked wall from the other side weighs ``down_weight`` and is
-pushed away from it by the same bonus. ``changed`` counts the points whose wall differs from the
-plain nearest-wall choice.
+pushed away from it by the same bonus. A tracked wall seen from its own side also stays a candidate
+``reach_m`` beyond the association gate (``max_distance_m``): the registration keeps following the
+walls it followed, where the prediction has drifted off them by more than the gate, and where a
+point has both a tracked wall and a nearer untracked one the choice between them is the bonus'.
+``changed`` counts the points whose wall differs from the plain nearest-wall choice within the gate
+(a point that only a tracked wall's reach associates counts as changed).
 """
 
 from __future__ import annotations
@@ -39,16 +43,25 @@ class ContinuityTracker:
         self, walls: WallMap, xy: np.ndarray, normal: np.ndarray, sides: np.ndarray, reg: RegistrationParams
     ) -> tuple[Association, np.ndarray]:
         """Association with the continuity preference and its per-association weights; sets ``changed``."""
-        pi, wi, dist = candidate_pairs(walls, xy, normal, reg)
+        reach = self.cfg.reach_m
+        wide = reg.model_copy(update={"max_distance_m": reg.max_distance_m + reach}) if reach > 0 else reg
+        pi, wi, dist = candidate_pairs(walls, xy, normal, wide)
         tr = self.tracked()[wi]
         same = tr & (self.side[wi] == sides[pi])
+        inside = dist <= reg.max_distance_m
+        keep = inside | same  # beyond the gate only tracked walls from their own side
+        pi, wi, dist, same, tr, inside = pi[keep], wi[keep], dist[keep], same[keep], tr[keep], inside[keep]
         contra = tr & ~same
         score = dist - self.cfg.bonus_m * same + self.cfg.bonus_m * contra
         k = nearest_per_point(pi, wi, score)
-        plain = nearest_per_point(pi, wi, dist)
-        self.changed = int(np.count_nonzero(wi[k] != wi[plain]))  # both sorted by point, one pair per point
+        plain = nearest_per_point(pi[inside], wi[inside], dist[inside])
+        pk, wk = pi[k], wi[k]  # one pair per point, sorted by point (as the plain choice)
+        pb, wb = pi[inside][plain], wi[inside][plain]
+        j = np.minimum(np.searchsorted(pb, pk), max(len(pb) - 1, 0))
+        same_choice = (pb[j] == pk) & (wb[j] == wk) if len(pb) else np.zeros(len(pk), bool)
+        self.changed = int(np.count_nonzero(~same_choice))
         w = np.where(same[k], self.cfg.up_weight, np.where(contra[k], self.cfg.down_weight, 1.0))
-        return Association(pi[k], wi[k], dist[k]), w
+        return Association(pk, wk, dist[k]), w
 
     def update(self, a: Association | None, sides: np.ndarray) -> None:
         """After scan ``scan``: the walls of an accepted registration become (or stay) tracked with the
