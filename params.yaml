@@ -585,11 +585,16 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.9586/0.9465/0.9465, down_weight 0.2/0.5/1: 0.9474/0.9548/0.9465, bonus 0/1/1.5 alike
                              # (0.9465: continuity changed no association). On the map without roof traces (stop 24):
                              # loss_scale 0.5 -> 3 and the weights off, point_sigma 0.25-1 alike; up_weight 2/4 worse on
-                             # both maps: the weights are off, the association bonus stays
+                             # both maps: the weights are off, the association bonus stays. reach_m (stop 26) was chosen
+                             # on data.val and the purpose-made drives of bench/sim_localization_drives.py (3 maps each,
+                             # pooled by drive count): reach 0/1/2/4: 0.9014/0.8496/0.8653/0.9196 m; at reach 1 bonus
+                             # 0.5-2 alike, up_weight 1/2/3 0.8496/0.8508/0.8534, loss_scale 3 on the purpose drives
+                             # 0.7954 vs 0.8000 but 0.9737 vs 0.9369 on data.val: 5 stays (docs/localization.md)
     memory_scans: 8          # a wall stays tracked 8 scans (2 s) after its last use
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
+    reach_m: 1.0             # a tracked wall seen from its own side stays a candidate 1 m beyond max_distance_m (tuned)
 
 evaluate_localization:       # position error of every localization variant over data.test (Table 5)
   baseline: hong             # improvement measured against this variant
