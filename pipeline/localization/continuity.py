@@ -48,20 +48,18 @@ class ContinuityTracker:
         pi, wi, dist = candidate_pairs(walls, xy, normal, wide)
         tr = self.tracked()[wi]
         same = tr & (self.side[wi] == sides[pi])
+        contra = tr & ~same
         inside = dist <= reg.max_distance_m
         keep = inside | same  # beyond the gate only tracked walls from their own side
-        pi, wi, dist, same, tr, inside = pi[keep], wi[keep], dist[keep], same[keep], tr[keep], inside[keep]
-        contra = tr & ~same
+        pi, wi, dist, same, contra, inside = (v[keep] for v in (pi, wi, dist, same, contra, inside))
         score = dist - self.cfg.bonus_m * same + self.cfg.bonus_m * contra
         k = nearest_per_point(pi, wi, score)
-        plain = nearest_per_point(pi[inside], wi[inside], dist[inside])
-        pk, wk = pi[k], wi[k]  # one pair per point, sorted by point (as the plain choice)
-        pb, wb = pi[inside][plain], wi[inside][plain]
-        j = np.minimum(np.searchsorted(pb, pk), max(len(pb) - 1, 0))
-        same_choice = (pb[j] == pk) & (wb[j] == wk) if len(pb) else np.zeros(len(pk), bool)
-        self.changed = int(np.count_nonzero(~same_choice))
+        plain = np.flatnonzero(inside)[nearest_per_point(pi[inside], wi[inside], dist[inside])]
+        plain_wall = np.full(len(xy), -1, np.int64)  # -1: no wall within the gate
+        plain_wall[pi[plain]] = wi[plain]
+        self.changed = int(np.count_nonzero(plain_wall[pi[k]] != wi[k]))
         w = np.where(same[k], self.cfg.up_weight, np.where(contra[k], self.cfg.down_weight, 1.0))
-        return Association(pk, wk, dist[k]), w
+        return Association(pi[k], wi[k], dist[k]), w
 
     def update(self, a: Association | None, sides: np.ndarray) -> None:
         """After scan ``scan``: the walls of an accepted registration become (or stay) tracked with the
