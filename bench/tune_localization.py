@@ -58,11 +58,12 @@ GRID = {
     "continuity.down_weight": [0.05, 0.2, 0.5],
     "continuity.bonus_m": [0.0, 0.5, 1.0],
     "continuity.reach_m": [0.0, 1.0, 2.0],
+    "filter.q_yaw_rad2": [0.017, 0.001, 0.0001],
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
-          "continuity.reach_m": (0.0, 8.0)}
+          "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 
@@ -122,9 +123,10 @@ def map_draw(path: Path, world, p, k: int, cfg=None) -> Path:
     return write_osm(path, world, draw_seed(p, k), cfg or p.simulate.osm)
 
 
-def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], model_dir: Path) -> dict:
-    """Run ``segment_radar`` and ``run_odometry`` (``odometries``) on ``seqs`` into the temporary folder ``d``
-    (the inputs every localization run shares, made once) and return the params dict pointing at them."""
+def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], model_dir: Path | None) -> dict:
+    """Run ``segment_radar`` (not with ``model_dir`` None: no semantic variant) and ``run_odometry``
+    (``odometries``) on ``seqs`` into the temporary folder ``d`` (the inputs every localization run shares,
+    made once) and return the params dict pointing at them."""
     from stages.run_odometry import main as run_odometry
     from stages.segment_radar import main as segment_radar
 
@@ -137,7 +139,8 @@ def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], m
     pfile.write_text(yaml.safe_dump(q))
     for s in seqs:
         with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
-            segment_radar(sequence=s, params_path=pfile, model_dir=model_dir)
+            if model_dir is not None:
+                segment_radar(sequence=s, params_path=pfile, model_dir=model_dir)
             run_odometry(sequence=s, variants=",".join(odometries), params=pfile)
     return q
 
@@ -168,7 +171,8 @@ def main(argv: list[str] | None = None) -> dict:
           "drive's constant offset removed) over variants and sequences, higher is better; shown: mean error / "
           "offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
-        q = make_inputs(base, p, seqs, d, odometries, args.model_dir)
+        semantic = any(p.localization.definitions[v].features == "semantic" for v in variants)
+        q = make_inputs(base, p, seqs, d, odometries, args.model_dir if semantic else None)
         q["localization"]["variants"] = variants
         maps = [None]  # None: the params' build_map.osm
         if args.map_draws > 1:

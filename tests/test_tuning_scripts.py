@@ -160,6 +160,22 @@ def test_tune_localization_runs_on_the_val_split(val_project, capsys):
     assert f"chosen: localization.registration.loss_scale_m={best['registration.loss_scale_m']}" in out, out
 
 
+def test_diag_localization_prints_a_timeline_on_the_val_split(val_project, capsys):
+    _script("diag_localization").main(["--params", str(val_project / "params.yaml"), "--variants",
+                                       "hong,odometry_only", "--every", "10", "--lost-m", "0.001",
+                                       "--set", "localization.filter.q_yaw_rad2=0.001"])
+    out = capsys.readouterr().out
+    assert "overrides ['localization.filter.q_yaw_rad2=0.001']" in out, out
+    assert re.search(r"^hong: mean error \d+\.\d{3} m", out, flags=re.M), out
+    rows = re.findall(r"^\s+(\d+)\s+\d+\.\d\s+\d+\.\d\d\s", out, flags=re.M)
+    assert rows[:2] == ["0", "10"], out  # one timeline row every 10 scans, per variant
+    # with a 1 mm threshold every drive "loses the map": the onset and its scans are printed
+    assert len(re.findall(r"lost the map at scan \d+", out)) == 2, out
+    with pytest.raises(SystemExit, match="no parameter section"):
+        _script("diag_localization").main(["--params", str(val_project / "params.yaml"), "--set",
+                                           "localization.nosuch.key=1"])
+
+
 def test_tune_rain_clutter_runs_on_its_purpose_made_drive(capsys):
     """The simulator's rain clutter level is calibrated on the tiny profile's own rain drive (no dataset drive)."""
     res = _script("tune_rain_clutter").main(["-72"])
