@@ -566,7 +566,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
   filter:                    # SE(2) EKF in the map frame
     q_longitudinal_m2: 0.4   # Radar-OSM process noise per 1.25 s: longitudinal 0.4 m^2,
     q_lateral_m2: 0.17       # lateral 0.17 m^2,
-    q_yaw_rad2: 0.017        # yaw 0.017 rad^2
+    q_yaw_rad2: 0.00001      # yaw: Radar-OSM's 0.017 rad^2 (7.5 deg per 1.25 s) let registrations on a map with roof
+                             # traces turn the heading 4-10 deg off, and the pose then slid off the map with the odometry
+                             # (bench/diag_localization.py). CFEAR-3's own yaw error grows 3-5e-6 rad^2 per 1.25 s on a
+                             # purpose-made drive. Chosen on validation drives only (bench/tune_localization.py, 8 maps):
+                             # purpose-made drives, hong + hong_continuity, offset-removed mean error 0.017/1e-4/1e-5:
+                             # 6.479/1.317/0.879 m, runs losing the map (mean error > 5 m) 7/1/0 of 32 (docs/localization.md)
     q_period_s: 1.25
     sigma_lateral_m: 0.8     # Radar-OSM measurement sigma (lateral 0.8 m), added to the registration's covariance
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
