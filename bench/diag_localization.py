@@ -4,7 +4,7 @@ Runs ``localize_osm`` for ``--variants`` on one drive (``data.val`` by default, 
 ``bench/sim_localization_drives.py`` with ``--raw-dir``) against draw ``--draw`` of the synthetic map, with
 ``--set localization.<section>.<key>=value`` overrides, and prints per variant:
 
-- a timeline every ``--every`` scans: distance driven, 2-D error, lateral / longitudinal error, and over the
+- a timeline every ``--every`` scans: distance driven, 2-D error, lateral / longitudinal / yaw error, and over the
   scans since the last row how many registrations were accepted / rejected, the mean applied correction and
   the associations the continuity changed;
 - where the error first exceeds ``--lost-m`` (the map is lost), and the scans before it that took the error
@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tune_localization import make_inputs, map_draw  # noqa: E402
+from tune_localization import drive_scan_errors, inputs_of, make_inputs, map_draw  # noqa: E402
 from tuning import val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
@@ -94,9 +94,6 @@ def timeline(e: dict, lg: dict, every: int, lost_m: float) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from pipeline.io.odometry_format import read_boreas_odometry
-    from pipeline.io.sequence import open_sequence
-    from pipeline.metrics.localization import per_scan_errors
     from pipeline.sim.dataset import city
     from stages.build_map import main as build_map
     from stages.localize_osm import main as localize_osm
@@ -125,20 +122,18 @@ def main(argv: list[str] | None = None) -> None:
     unknown = [v for v in variants if v not in p.localization.definitions]
     if unknown:
         raise SystemExit(f"diag_localization: unknown localization variant(s) {unknown}")
-    defs = p.localization.definitions
-    odometries = sorted({defs[v].odometry for v in variants})
-    semantic = any(defs[v].features == "semantic" for v in variants)
+    odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     with contextlib.ExitStack() as stack:
         d = str(args.keep) if args.keep else stack.enter_context(tempfile.TemporaryDirectory())
         Path(d).mkdir(parents=True, exist_ok=True)
-        tag = "_".join(odometries) + ("" if semantic else "_peaks")  # peaks only: no segment_radar
+        tag = "_".join(odometries) + ("" if segment else "_peaks")  # peaks only: no segment_radar
         cached = Path(d) / tag / f"inputs_{seq}.yaml"
         if cached.exists():
             q = yaml.safe_load(cached.read_text())
         else:
             cached.parent.mkdir(parents=True, exist_ok=True)
-            q = make_inputs(base, p, [seq], str(cached.parent), odometries, args.model_dir if semantic else None)
+            q = make_inputs(base, p, [seq], str(cached.parent), odometries, args.model_dir if segment else None)
             cached.write_text(yaml.safe_dump(q))
         r = yaml.safe_load(yaml.safe_dump(q))
         for s in args.set:
@@ -153,12 +148,9 @@ def main(argv: list[str] | None = None) -> None:
         with contextlib.redirect_stderr(io.StringIO()):
             build_map(sequence=seq, params=pfile)
             localize_osm(sequence=seq, variant=variants, params=pfile)
-        gt = open_sequence(p.data.sequence_dir(seq), p.data.dataset).radar_poses()
-        index = {int(t): i for i, t in enumerate(gt.t_us)}
         print(f"{seq}, map draw {args.draw}, overrides {args.set or 'none'}")
         for v in variants:
-            t, T = read_boreas_odometry(Path(out) / v / f"{seq}.txt")
-            e = per_scan_errors(T, gt.T_enu_sensor()[[index[int(x)] for x in t]])
+            e = drive_scan_errors(p, seq, Path(out) / v / f"{seq}.txt")
             print(f"{v}: mean error {e['error_m'].mean():.3f} m, max {e['error_m'].max():.2f} m")
             print("\n".join(timeline(e, read_log(Path(out) / v / seq / "log.csv"), args.every, args.lost_m)))
 

@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tune_localization import add_drive_args, draw_seed, drive_errors, drives_of, make_inputs, map_draw  # noqa: E402
+from tune_localization import add_drive_args, draw_seed, drive_errors, drives_of, inputs_of, make_inputs, map_draw  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
 
@@ -99,12 +99,12 @@ def main(argv: list[str] | None = None) -> dict:
         p, seqs = drives_of(p, args, "localization_map_models")
     models = dict(_model(m) for m in args.model) if args.model else MODELS
     variants = list(p.localization.variants)
-    odometries = sorted({p.localization.definitions[v].odometry for v in variants})
+    odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     world = city(p.simulate.world_seed, p.simulate.world_size_m)
     results: dict = {}
     with tempfile.TemporaryDirectory() as d:
-        q = make_inputs(base, p, seqs, d, odometries, args.model_dir)
+        q = make_inputs(base, p, seqs, d, odometries, args.model_dir if segment else None)
         split = "validation" if args.split == "val" else "test (report only)"
         print(f"{split} split {seqs}; mean 2-D position error m / with the drive's constant offset removed",
               flush=True)

@@ -72,17 +72,34 @@ def _get(loc: dict, key: str):
     return loc[section][name]
 
 
-def drive_errors(p, seq_name: str, txt: Path):
-    """``LocError`` (``pipeline.metrics.localization``) of a localization trajectory (Boreas odometry format)
-    against the INS of ``seq_name``."""
+def drive_scan_errors(p, seq_name: str, txt: Path) -> dict:
+    """``per_scan_errors`` (``pipeline.metrics.localization``) of a localization trajectory (Boreas odometry
+    format) against the INS of ``seq_name``."""
     from pipeline.io.odometry_format import read_boreas_odometry
     from pipeline.io.sequence import open_sequence
-    from pipeline.metrics.localization import per_scan_errors, summarize
+    from pipeline.metrics.localization import per_scan_errors
 
     gt = open_sequence(p.data.sequence_dir(seq_name), p.data.dataset).radar_poses()
     index = {int(t): i for i, t in enumerate(gt.t_us)}
     t, T = read_boreas_odometry(txt)
-    return summarize(per_scan_errors(T, gt.T_enu_sensor()[[index[int(x)] for x in t]]))
+    return per_scan_errors(T, gt.T_enu_sensor()[[index[int(x)] for x in t]])
+
+
+def drive_errors(p, seq_name: str, txt: Path):
+    """``LocError`` (``pipeline.metrics.localization``) of a localization trajectory against the INS."""
+    from pipeline.metrics.localization import summarize
+
+    return summarize(drive_scan_errors(p, seq_name, txt))
+
+
+def inputs_of(p, variants: list[str]) -> tuple[list[str], bool]:
+    """(the odometry variants that localization ``variants`` read, whether ``segment_radar`` must run for them:
+    a variant takes the building radar's points, or its odometry runs on the masked radar)."""
+    defs = p.localization.definitions
+    odometries = sorted({defs[v].odometry for v in variants})
+    segment = any(defs[v].features == "semantic" for v in variants) or bool(
+        set(odometries) & set(p.odometry.semantic_variants))
+    return odometries, segment
 
 
 def errors_m(p, seq_name: str, tum_txt: Path) -> tuple[float, float]:
@@ -124,7 +141,7 @@ def map_draw(path: Path, world, p, k: int, cfg=None) -> Path:
 
 
 def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], model_dir: Path | None) -> dict:
-    """Run ``segment_radar`` (not with ``model_dir`` None: no semantic variant) and ``run_odometry``
+    """Run ``segment_radar`` (not with ``model_dir`` None: see :func:`inputs_of`) and ``run_odometry``
     (``odometries``) on ``seqs`` into the temporary folder ``d`` (the inputs every localization run shares,
     made once) and return the params dict pointing at them."""
     from stages.run_odometry import main as run_odometry
@@ -164,15 +181,14 @@ def main(argv: list[str] | None = None) -> dict:
     unknown = [v for v in variants if v not in p.localization.definitions]
     if unknown:
         raise SystemExit(f"tune_localization: unknown localization variant(s) {unknown}")
-    odometries = sorted({p.localization.definitions[v].odometry for v in variants})
+    odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
     print(f"{split} {seqs}; variants {variants} (odometry {odometries}); score: -(mean error m with the "
           "drive's constant offset removed) over variants and sequences, higher is better; shown: mean error / "
           "offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
-        semantic = any(p.localization.definitions[v].features == "semantic" for v in variants)
-        q = make_inputs(base, p, seqs, d, odometries, args.model_dir if semantic else None)
+        q = make_inputs(base, p, seqs, d, odometries, args.model_dir if segment else None)
         q["localization"]["variants"] = variants
         maps = [None]  # None: the params' build_map.osm
         if args.map_draws > 1:
