@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
-import io
 import sys
 import tempfile
 from pathlib import Path
@@ -35,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from tune_localization import drive_scan_errors, inputs_of, make_inputs, map_draw  # noqa: E402
-from tuning import val_split  # noqa: E402
+from tuning import quiet_stages, val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
 
@@ -145,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
         r["localization"]["out_dir"] = out = f"{d}/loc"
         pfile = Path(d) / "params_diag.yaml"
         pfile.write_text(yaml.safe_dump(r))
-        with contextlib.redirect_stderr(io.StringIO()):
+        with quiet_stages(f"build_map / localize_osm on {seq}"):
             build_map(sequence=seq, params=pfile)
             localize_osm(sequence=seq, variant=variants, params=pfile)
         print(f"{seq}, map draw {args.draw}, overrides {args.set or 'none'}")

@@ -32,9 +32,7 @@ registration alone). Only ``data.val`` drives (or ``--drives``); never the test 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
-import io
 import sys
 import tempfile
 from pathlib import Path
@@ -47,6 +45,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from tune_mask_threshold import drift_pct  # noqa: E402
+from tuning import quiet_stages  # noqa: E402
 
 from pipeline.radarseg.segment import dilate_range  # noqa: E402
 from stages.common import load_params  # noqa: E402
@@ -131,7 +130,7 @@ def main(argv: list[str] | None = None) -> dict:
         for s in drives:
             print(f"{s}: segment_radar, then odometry on {len(masks)} masks in lock-step ...", file=sys.stderr,
                   flush=True)
-            with contextlib.redirect_stderr(io.StringIO()):
+            with quiet_stages(f"segment_radar on {s}"):
                 segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
             store = Path(d) / "work" / "radar_seg" / f"{s}.zarr"
             net_masked = MaskedRadar(store, "only_building")

@@ -28,8 +28,6 @@ adds, per variant, the mean over the draws and how many drives lost the map: a m
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import sys
 import tempfile
 from pathlib import Path
@@ -42,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from tune_localization import add_drive_args, draw_seed, drive_errors, drives_of, inputs_of, make_inputs, map_draw  # noqa: E402
+from tuning import quiet_stages  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
 
@@ -124,7 +123,7 @@ def main(argv: list[str] | None = None) -> dict:
                 label = name if args.draws == 1 else f"{name}, draw {draw}"
                 print(f"{label} {over}: outlines {disp:.2f} m from their buildings on average", flush=True)
                 for s in seqs:
-                    with contextlib.redirect_stderr(io.StringIO()):
+                    with quiet_stages(f"build_map / localize_osm on {s} ({label})"):
                         build_map(sequence=s, params=mfile)
                         localize_osm(sequence=s, variant=variants, params=mfile)
                     row = {v: drive_errors(p, s, Path(out) / v / f"{s}.txt") for v in variants}

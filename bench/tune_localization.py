@@ -31,8 +31,6 @@ handles such a map, not one map's accidents (synthetic world only).
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import sys
 import tempfile
 from pathlib import Path
@@ -44,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tuning import add_search_args, coordinate_search, grids_from_args, val_split  # noqa: E402
+from tuning import add_search_args, coordinate_search, grids_from_args, quiet_stages, val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
 
@@ -59,11 +57,14 @@ GRID = {
     "continuity.bonus_m": [0.0, 0.5, 1.0],
     "continuity.reach_m": [0.0, 1.0, 2.0],
     "filter.q_yaw_rad2": [0.017, 0.001, 0.0001],
+    "filter.q_lateral_m2": [0.17, 0.04, 0.01],
+    "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
-          "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1)}
+          "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
+          "filter.q_longitudinal_m2": (1e-4, 4.0)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 
@@ -155,7 +156,7 @@ def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], m
     pfile = Path(d) / "params_inputs.yaml"
     pfile.write_text(yaml.safe_dump(q))
     for s in seqs:
-        with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
+        with quiet_stages(f"segment_radar / run_odometry on {s}"):
             if model_dir is not None:
                 segment_radar(sequence=s, params_path=pfile, model_dir=model_dir)
             run_odometry(sequence=s, variants=",".join(odometries), params=pfile)
@@ -204,7 +205,7 @@ def main(argv: list[str] | None = None) -> dict:
                     m["build_map"]["osm"] = osm
                 mfile = Path(d) / f"params_map{k}.yaml"
                 mfile.write_text(yaml.safe_dump(m))
-                with contextlib.redirect_stderr(io.StringIO()):
+                with quiet_stages(f"build_map on {s}, map {k}"):
                     build_map(sequence=s, params=mfile)
         runs = [0]
 
@@ -223,7 +224,7 @@ def main(argv: list[str] | None = None) -> dict:
                 pfile = Path(d) / f"params{runs[0]}_{k}.yaml"
                 pfile.write_text(yaml.safe_dump(r))
                 for s in seqs:
-                    with contextlib.redirect_stderr(io.StringIO()):
+                    with quiet_stages(f"localize_osm on {s}, map {k}"):
                         localize_osm(sequence=s, variant=variants, params=pfile)
                     row = {v: errors_m(p, s, Path(out) / v / f"{s}.txt") for v in variants}
                     errors += [e[1] for e in row.values()]

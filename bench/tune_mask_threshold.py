@@ -18,8 +18,6 @@ Keys are searched one after the other (the best value of one is kept for the nex
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import sys
 import tempfile
 from pathlib import Path
@@ -31,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tuning import add_search_args, grids_from_args, search_1d, val_split  # noqa: E402
+from tuning import add_search_args, grids_from_args, quiet_stages, search_1d, val_split  # noqa: E402
 
 from pipeline.io.odometry_format import read_boreas_odometry  # noqa: E402
 from pipeline.io.sequence import open_sequence  # noqa: E402
@@ -90,7 +88,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
                 pfile.write_text(yaml.safe_dump(q))
                 row = []
                 for s in seqs:
-                    with contextlib.redirect_stderr(io.StringIO()):  # the stages' progress bars
+                    with quiet_stages(f"segment_radar / run_odometry on {s}"):
                         segment_radar(sequence=s, params_path=pfile, model_dir=args.model_dir)
                         run_odometry(sequence=s, variants=args.variant, params=pfile)
                     v, kind = drift_pct(raw, p.data.dataset, s, Path(f"{d}/odom{tag}/{args.variant}/{s}.txt"),

@@ -9,10 +9,28 @@ from them) and never on the test drives (they only report).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+
+
+@contextlib.contextmanager
+def quiet_stages(what: str) -> Iterator[None]:
+    """Hide the stages' stderr (progress bars, resource lines) while they run; when one fails (an exception, or
+    a non-zero exit as ``cli_errors`` gives), print what it wrote there, its error message included, first."""
+    buf = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(buf):
+            yield
+    except BaseException as exc:
+        if not (isinstance(exc, SystemExit) and exc.code in (0, None)):
+            tail = buf.getvalue()[-4000:].replace("\r", "\n")
+            print(f"{what} failed; the stage wrote:\n{tail}", file=sys.stderr, flush=True)
+        raise
 
 
 def val_split(params, script: str) -> list[str]:

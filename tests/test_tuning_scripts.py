@@ -160,6 +160,19 @@ def test_tune_localization_runs_on_the_val_split(val_project, capsys):
     assert f"chosen: localization.registration.loss_scale_m={best['registration.loss_scale_m']}" in out, out
 
 
+def test_a_stage_failing_inside_a_tuning_script_says_why(val_project, tmp_path, capsys):
+    """The scripts hide the stages' progress bars; a stage that fails still shows its error message."""
+    with pytest.raises(SystemExit) as exc:
+        _script("tune_localization").main(["--params", str(val_project / "params.yaml"), "--model-dir",
+                                           str(tmp_path / "no_model"), "--variants", "semantic_data",
+                                           "--only", "registration.loss_scale_m", "--grid",
+                                           "registration.loss_scale_m=1.0", "--max-extend", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert re.search(r"segment_radar / run_odometry on \S+ failed; the stage wrote:", err), err
+    assert "model file does not exist" in err and str(tmp_path / "no_model") in err.replace("\n", ""), err
+
+
 def test_diag_localization_prints_a_timeline_on_the_val_split(val_project, capsys):
     _script("diag_localization").main(["--params", str(val_project / "params.yaml"), "--variants",
                                        "hong,odometry_only", "--every", "10", "--lost-m", "0.001",
