@@ -28,8 +28,10 @@ repro: install
 lint: install
 	$(BIN)/ruff check .
 
+# Two test processes (pytest-xdist), one test file each at a time (--dist loadfile: a module's fixtures are built
+# once): most tests run one single-threaded stage after another, so on 2 cores this halves the suite's wall time.
 test: install lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: install
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
