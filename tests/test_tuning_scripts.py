@@ -189,6 +189,29 @@ def test_diag_localization_prints_a_timeline_on_the_val_split(val_project, capsy
                                            "localization.nosuch.key=1"])
 
 
+def test_odometry_noise_measures_increment_errors(val_project, capsys):
+    noise = _script("odometry_noise")
+    rng = np.random.default_rng(0)
+    yaw = np.cumsum(rng.normal(0, 0.05, 200))
+    T = np.tile(np.eye(4), (200, 1, 1))
+    T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = np.cos(yaw), -np.sin(yaw), np.sin(yaw), np.cos(yaw)
+    T[:, 0, 3], T[:, 1, 3] = np.cumsum(np.cos(yaw)), np.cumsum(np.sin(yaw))
+    assert np.allclose(noise.increment_errors(T, T, 5), 0.0, atol=1e-9)
+    scale = T.copy()  # an odometry 2 % long: every 1 m step comes out 2 cm too long, along the track
+    scale[:, :3, 3] *= 1.02
+    e = noise.increment_errors(scale, T, 1)
+    assert np.allclose(e[:, 0], 0.02, atol=1e-9) and np.allclose(e[:, 1:], 0.0, atol=1e-9)
+    assert noise.per_period(np.array([[1.0], [-1.0]]), 5.0, 1.25)[0] == pytest.approx(0.25)
+    with pytest.raises(ValueError, match="odometry poses against"):
+        noise.increment_errors(T[:10], T, 1)
+    res = noise.main(["--params", str(val_project / "params.yaml"), "--variants", "cfear3", "--lags-s", "1,2"])
+    out = capsys.readouterr().out
+    assert re.search(r"cfear3 +\s*\d\.\d\d s: \d\.\d\de[-+]\d\d", out), out
+    assert len(res) == 2 and all(np.all(v >= 0) and np.all(np.isfinite(v)) for v in res.values()), res
+    with pytest.raises(SystemExit, match="unknown odometry variant"):
+        noise.main(["--params", str(val_project / "params.yaml"), "--variants", "nosuch"])
+
+
 def test_tune_rain_clutter_runs_on_its_purpose_made_drive(capsys):
     """The simulator's rain clutter level is calibrated on the tiny profile's own rain drive (no dataset drive)."""
     res = _script("tune_rain_clutter").main(["-72"])
