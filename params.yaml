@@ -569,7 +569,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # variants) 0.4/0.025/0.00625/0.001/1e-4: purpose-made drives 0.778/0.697/0.697/0.675/0.672,
                              # data.val 0.706/0.635/0.607/0.590/0.588; flat below 1e-3, so 1e-3. CFEAR-3's own
                              # longitudinal error grows ~0.01 m^2 per 1.25 s: registrations on a map of misplaced outlines
-                             # pull along the street more than the odometry drifts (docs/localization.md, stop 28)
+                             # pull along the street more than the odometry drifts (docs/localization.md, stop 28). For
+                             # a worse odometry raise it to its own drift (bench/odometry_noise.py measures it)
     q_lateral_m2: 0.17       # lateral: Radar-OSM's 0.17 m^2 (0.01/0.04/0.17/0.3 alike on the purpose-made drives: 0.789/0.782/0.778/0.780)
     q_yaw_rad2: 0.00001      # yaw: Radar-OSM's 0.017 rad^2 (7.5 deg per 1.25 s) let registrations on a map with roof
                              # traces turn the heading 4-10 deg off, and the pose then slid off the map with the odometry

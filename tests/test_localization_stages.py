@@ -72,6 +72,9 @@ def project(tmp_path_factory):
     params = yaml.safe_load(open("params.yaml"))
     params["data"].update(raw_dir=str(root / "raw"), work_dir=str(root / "work"), sequences=[SEQ], train=[], val=[], test=[SEQ])
     params["localization"].update(out_dir=str(root / "loc"), odometry_dir=str(root / "odometry"))
+    # this odometry is 3 % long (~0.1 m^2 per 1.25 s along the track, ten times CFEAR-3's drift, for which the
+    # default 1e-3 is set): the filter is told so, with Radar-OSM's longitudinal process noise
+    params["localization"]["filter"]["q_longitudinal_m2"] = 0.4
     params["build_map"]["out_dir"] = str(root / "map")
     params["evaluate_localization"].update(metrics_path=str(root / "metrics" / "localization.json"),
                                            report_dir=str(root / "reports"))
