@@ -578,6 +578,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # purpose-made drive. Chosen on validation drives only (bench/tune_localization.py, 8 maps):
                              # purpose-made drives, hong + hong_continuity, offset-removed mean error 0.017/1e-4/1e-5:
                              # 6.479/1.317/0.879 m, runs losing the map (mean error > 5 m) 7/1/0 of 32 (docs/localization.md)
+    q_yaw_by_odometry_rad2:  # q_yaw_rad2 of the variants predicting with these odometries. only_building_imu's heading
+                             # (gyro prior) drifts 0.8-2.3e-8 rad^2 per 1.25 s, CFEAR-3's 2-5e-6 (bench/odometry_noise.py).
+                             # Chosen on validation drives only, scoring semantic_odometry alone (bench/tune_localization.py
+                             # --variants semantic_odometry --only filter.q_yaw_rad2, 8 maps), 1e-5/1e-6/1e-7: data.val
+                             # 0.631/0.576/0.575 m, purpose-made drives 0.569/0.569/0.568 (docs/localization.md, stop 28)
+      only_building_imu: 1.0e-7
     q_period_s: 1.25
     sigma_lateral_m: 0.8     # Radar-OSM measurement sigma (lateral 0.8 m), added to the registration's covariance
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad

@@ -165,6 +165,26 @@ def test_ekf_predict_and_update():
     assert np.all(np.diag(f.P) < np.diag(before))
 
 
+def test_a_variants_odometry_can_have_its_own_yaw_noise():
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    p = LocalizationParams.model_validate({"filter": {"q_yaw_rad2": 1e-5,
+                                                      "q_yaw_by_odometry_rad2": {"only_building_imu": 1e-7}}})
+    walls = walls_from_rings([box(0, 10, 4, 20)])
+    grown = {}
+    for odometry in ("cfear3", "only_building_imu"):
+        loc = OsmLocalizer(walls, p, LocalizationVariant(features="peaks", odometry=odometry), np.zeros(3))
+        before = loc.ekf.P[2, 2]
+        loc.ekf.predict(np.zeros(3), 1.25)
+        grown[odometry] = loc.ekf.P[2, 2] - before
+    assert grown["cfear3"] == pytest.approx(1e-5) and grown["only_building_imu"] == pytest.approx(1e-7)
+    with pytest.raises(ValueError, match=r"odometry \['cfear_3'\] is used by no variant"):
+        LocalizationParams.model_validate({"filter": {"q_yaw_by_odometry_rad2": {"cfear_3": 1e-7}}})
+    with pytest.raises(ValueError, match="greater than or equal to 0"):
+        LocalizationParams.model_validate({"filter": {"q_yaw_by_odometry_rad2": {"cfear3": -1.0}}})
+
+
 def test_radar_frames_z_down_round_trip_and_dead_reckoning():
     from pipeline.io.boreas import rot_from_rpy
     from pipeline.localization.localizer import odometry_planar, planar_from_radar, radar_from_planar

@@ -6,7 +6,7 @@ Defaults are Radar-OSM's published values (Hong et al. 2023, SPEC §5) where it 
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -72,6 +72,15 @@ class FilterParams(Section):
     init_sigma_rad: float = Field(0.02, gt=0)
     gate_m: float = Field(3.0, gt=0, description="registration correction larger than this is rejected")
     gate_rad: float = Field(0.2, gt=0)
+    q_yaw_by_odometry_rad2: dict[str, Annotated[float, Field(ge=0)]] = Field(
+        default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
+        "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")
+
+    def for_odometry(self, odometry: str) -> FilterParams:
+        """These settings for a variant that predicts with ``odometry`` (its own yaw process noise, if given)."""
+        if odometry not in self.q_yaw_by_odometry_rad2:
+            return self
+        return self.model_copy(update={"q_yaw_rad2": self.q_yaw_by_odometry_rad2[odometry]})
 
 
 class ContinuityParams(Section):
@@ -123,6 +132,11 @@ class LocalizationParams(Section):
         missing = [v for v in self.variants if v not in self.definitions]
         if missing:
             raise ValueError(f"variants {missing} have no entry in localization.definitions")
+        used = {d.odometry for d in self.definitions.values()}
+        stray = sorted(set(self.filter.q_yaw_by_odometry_rad2) - used)
+        if stray:
+            raise ValueError(f"filter.q_yaw_by_odometry_rad2: odometry {stray} is used by no variant in "
+                             f"localization.definitions (they use {sorted(used)})")
         return self
 
 

@@ -82,7 +82,7 @@ class ScanLog:
 class OsmLocalizer:
     def __init__(self, walls: WallMap, cfg: LocalizationParams, variant: LocalizationVariant, x0: np.ndarray):
         self.walls, self.cfg, self.variant = walls, cfg, variant
-        self.ekf = PoseEkf(x0, cfg.filter)
+        self.ekf = PoseEkf(x0, cfg.filter.for_odometry(variant.odometry))  # the odometry's own yaw noise, if set
         self.stack = ScanStack(cfg.surface.stack_scans)
         self.track = ContinuityTracker(cfg.continuity, len(walls)) if variant.continuity else None
         self._prev: tuple[int, np.ndarray] | None = None
