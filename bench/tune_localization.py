@@ -46,7 +46,9 @@ from tuning import add_search_args, coordinate_search, grids_from_args, quiet_st
 
 from stages.common import load_params  # noqa: E402
 
-# localization.<section>.<key>: every value here is "our choice" in params.yaml (Radar-OSM publishes the rest)
+# localization.<section>.<key>: every value here is "our choice" in params.yaml (Radar-OSM publishes the rest).
+# filter.q_yaw_rad2 reaches only the variants whose odometry has no filter.q_yaw_by_odometry_rad2 entry (in
+# params.yaml: all but semantic_odometry); that one is chosen by scoring its variant alone (docs/localization.md)
 GRID = {
     "registration.loss_scale_m": [0.25, 0.5, 1.0],
     "registration.point_sigma_m": [0.25, 0.5, 1.0],
