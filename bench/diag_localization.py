@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tune_localization import drive_scan_errors, inputs_of, make_inputs, map_draw  # noqa: E402
+from tune_localization import drive_scan_errors, inputs_of, make_inputs, map_draw, variants_of, with_raw_dir  # noqa: E402
 from tuning import quiet_stages, val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
@@ -111,16 +111,13 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     p = load_params(args.params)
     if args.raw_dir is not None:
-        p = p.model_copy(update={"data": p.data.model_copy(update={"raw_dir": str(args.raw_dir.resolve())})})
+        p = with_raw_dir(p, args.raw_dir)
         seq = args.sequence
     else:
         seq = args.sequence or val_split(p, "diag_localization")[0]
     if not seq or seq in p.data.test:
         raise SystemExit("diag_localization: name a validation or purpose-made drive (never a test drive)")
-    variants = [v for v in args.variants.split(",") if v]
-    unknown = [v for v in variants if v not in p.localization.definitions]
-    if unknown:
-        raise SystemExit(f"diag_localization: unknown localization variant(s) {unknown}")
+    variants = variants_of(p, args.variants, "diag_localization")
     odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     with contextlib.ExitStack() as stack:

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tune_localization import add_drive_args, drives_of, make_inputs  # noqa: E402
+from tune_localization import add_drive_args, drives_of, make_inputs, read_with_ins  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
 
@@ -49,9 +49,6 @@ def per_period(err: np.ndarray, lag_s: float, period_s: float) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from pipeline.io.odometry_format import read_boreas_odometry
-    from pipeline.io.sequence import open_sequence
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     ap.add_argument("--model-dir", type=Path, default=ROOT / "data/models/unet")
@@ -74,11 +71,8 @@ def main(argv: list[str] | None = None) -> dict:
     with tempfile.TemporaryDirectory() as d:
         make_inputs(base, p, seqs, d, variants, args.model_dir if segment else None)
         for s in seqs:
-            gt = open_sequence(p.data.sequence_dir(s), p.data.dataset).radar_poses()
-            index = {int(t): i for i, t in enumerate(gt.t_us)}
             for v in variants:
-                t, T = read_boreas_odometry(Path(d) / "odometry" / v / f"{s}.txt")
-                G = gt.T_enu_sensor()[[index[int(x)] for x in t]]
+                t, T, G = read_with_ins(p, s, Path(d) / "odometry" / v / f"{s}.txt")
                 dt = float(np.median(np.diff(t))) / 1e6
                 cells = []
                 for lag_s in lags_s:

@@ -75,17 +75,25 @@ def _get(loc: dict, key: str):
     return loc[section][name]
 
 
-def drive_scan_errors(p, seq_name: str, txt: Path) -> dict:
-    """``per_scan_errors`` (``pipeline.metrics.localization``) of a localization trajectory (Boreas odometry
-    format) against the INS of ``seq_name``."""
+def read_with_ins(p, seq_name: str, txt: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t_us, poses, the INS radar poses at those scans) of a trajectory in the Boreas odometry format on
+    ``seq_name``; poses are [S, 4, 4]."""
     from pipeline.io.odometry_format import read_boreas_odometry
     from pipeline.io.sequence import open_sequence
-    from pipeline.metrics.localization import per_scan_errors
 
     gt = open_sequence(p.data.sequence_dir(seq_name), p.data.dataset).radar_poses()
     index = {int(t): i for i, t in enumerate(gt.t_us)}
     t, T = read_boreas_odometry(txt)
-    return per_scan_errors(T, gt.T_enu_sensor()[[index[int(x)] for x in t]])
+    return t, T, gt.T_enu_sensor()[[index[int(x)] for x in t]]
+
+
+def drive_scan_errors(p, seq_name: str, txt: Path) -> dict:
+    """``per_scan_errors`` (``pipeline.metrics.localization``) of a localization trajectory (Boreas odometry
+    format) against the INS of ``seq_name``."""
+    from pipeline.metrics.localization import per_scan_errors
+
+    _, T, ins = read_with_ins(p, seq_name, txt)
+    return per_scan_errors(T, ins)
 
 
 def drive_errors(p, seq_name: str, txt: Path):
@@ -93,6 +101,15 @@ def drive_errors(p, seq_name: str, txt: Path):
     from pipeline.metrics.localization import summarize
 
     return summarize(drive_scan_errors(p, seq_name, txt))
+
+
+def variants_of(p, text: str, script: str) -> list[str]:
+    """The localization variants of a comma-separated ``--variants``; exits naming ``script`` on an unknown one."""
+    variants = [v for v in text.split(",") if v]
+    unknown = [v for v in variants if v not in p.localization.definitions]
+    if unknown:
+        raise SystemExit(f"{script}: unknown localization variant(s) {unknown}")
+    return variants
 
 
 def inputs_of(p, variants: list[str]) -> tuple[list[str], bool]:
@@ -128,7 +145,12 @@ def drives_of(p, args, script: str):
     seqs = [x for x in args.sequences.split(",") if x]
     if not seqs or set(seqs) & set(p.data.test):
         raise SystemExit(f"{script}: --raw-dir needs --sequences, none of them a test drive")
-    return p.model_copy(update={"data": p.data.model_copy(update={"raw_dir": str(args.raw_dir.resolve())})}), seqs
+    return with_raw_dir(p, args.raw_dir), seqs
+
+
+def with_raw_dir(p, raw_dir: Path):
+    """Params whose ``data.raw_dir`` is ``raw_dir`` (purpose-made drives: the errors read their INS)."""
+    return p.model_copy(update={"data": p.data.model_copy(update={"raw_dir": str(Path(raw_dir).resolve())})})
 
 
 def draw_seed(p, k: int) -> int:
@@ -180,10 +202,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     p, seqs = drives_of(load_params(args.params), args, "tune_localization")
     grids = grids_from_args(args, GRID)
-    variants = [v for v in args.variants.split(",") if v]
-    unknown = [v for v in variants if v not in p.localization.definitions]
-    if unknown:
-        raise SystemExit(f"tune_localization: unknown localization variant(s) {unknown}")
+    variants = variants_of(p, args.variants, "tune_localization")
     odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
