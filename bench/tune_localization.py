@@ -12,6 +12,10 @@ is drawn a constant offset (1.5 m) away from the buildings, and the filter start
 every setting that makes the filter follow the map less (a registration gate under the offset, a larger
 point sigma) then scores better on the plain error while the localizer stops using the map. On
 ``boreas-2024-06-08-15-30`` a 1 m gate took the plain mean error from 1.50 to 1.20 m that way.
+The filter's map-offset state (``filter.offset_init_sigma_m``, ``filter.q_offset_m2``) is the exception:
+it is there to remove that offset, which the offset-removed score cannot see, so it is scored with
+``--score plain``; check then that the offset-removed error (printed beside) does not grow, i.e. that the
+localizer still follows the map.
 
 A coordinate search (``bench/tuning.py``) goes one key at a time and extends a grid while its best value
 lies on an edge. Neither the training nor the test drives are touched.
@@ -25,6 +29,7 @@ handles such a map, not one map's accidents (synthetic world only).
     python bench/tune_localization.py                      # the default grids below
     python bench/tune_localization.py --only registration.loss_scale_m --grid registration.loss_scale_m=0.3,0.5
     python bench/tune_localization.py --map-draws 3
+    python bench/tune_localization.py --map-draws 8 --score plain --only filter.offset_init_sigma_m,filter.q_offset_m2
     python bench/tune_localization.py --raw-dir /tmp/locdrives --sequences boreas-2024-06-09-10-00,boreas-2024-06-10-14-00
 """
 
@@ -61,12 +66,15 @@ GRID = {
     "filter.q_yaw_rad2": [0.017, 0.001, 0.0001],
     "filter.q_lateral_m2": [0.17, 0.04, 0.01],
     "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],
+    "filter.offset_init_sigma_m": [0.0, 1.5, 3.0],  # the map-offset state: score with --score plain (docstring)
+    "filter.q_offset_m2": [1e-5, 1e-4, 1e-3],
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
           "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
-          "filter.q_longitudinal_m2": (1e-4, 4.0)}
+          "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
+          "filter.q_offset_m2": (1e-7, 1.0)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 
@@ -195,6 +203,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     ap.add_argument("--model-dir", type=Path, default=ROOT / "data/models/unet")
     ap.add_argument("--variants", default=",".join(MAP_VARIANTS), help="map variants scored (comma-separated)")
+    ap.add_argument("--score", choices=["offset_removed", "plain"], default="offset_removed",
+                    help="offset_removed (default): how closely the variants follow the map; plain: the mean error "
+                         "against the INS, for the filter's map-offset state (filter.offset_init_sigma_m)")
     ap.add_argument("--map-draws", type=int, default=1,
                     help="score on this many draws of the synthetic map (1: the params' map only)")
     add_drive_args(ap)
@@ -206,9 +217,9 @@ def main(argv: list[str] | None = None) -> dict:
     odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
-    print(f"{split} {seqs}; variants {variants} (odometry {odometries}); score: -(mean error m with the "
-          "drive's constant offset removed) over variants and sequences, higher is better; shown: mean error / "
-          "offset removed", flush=True)
+    scored = "mean error m" if args.score == "plain" else "mean error m with the drive's constant offset removed"
+    print(f"{split} {seqs}; variants {variants} (odometry {odometries}); score: -({scored}) over variants and "
+          "sequences, higher is better; shown: mean error / offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
         q = make_inputs(base, p, seqs, d, odometries, args.model_dir if segment else None)
         q["localization"]["variants"] = variants
@@ -248,7 +259,7 @@ def main(argv: list[str] | None = None) -> dict:
                     with quiet_stages(f"localize_osm on {s}, map {k}"):
                         localize_osm(sequence=s, variant=variants, params=pfile)
                     row = {v: errors_m(p, s, Path(out) / v / f"{s}.txt") for v in variants}
-                    errors += [e[1] for e in row.values()]
+                    errors += [e[0] if args.score == "plain" else e[1] for e in row.values()]
                     print(f"      {s}" + (f" map {k}" if len(maps) > 1 else "") + ": "
                           + "  ".join(f"{v} {e:.4f} / {o:.4f} m" for v, (e, o) in row.items()), flush=True)
             return -float(np.mean(errors))
@@ -256,8 +267,8 @@ def main(argv: list[str] | None = None) -> dict:
         start = {k: _get(base["localization"], k) for k in grids}
         best, final = coordinate_search(start, grids, score, rounds=args.rounds, bounds=BOUNDS,
                                         max_extend=args.max_extend)
-    print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids)
-          + f"   (mean error, offset removed {-final:.4f} m)")
+    what = "mean error" if args.score == "plain" else "mean error, offset removed"
+    print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids) + f"   ({what} {-final:.4f} m)")
     return best
 
 

@@ -211,3 +211,36 @@ def test_radar_frames_z_down_round_trip_and_dead_reckoning():
     p_enu = (T[0] @ np.array([0.0, 10.0, 0.0, 1.0]))[:2] - T[0, :2, 3]
     fwd = T[0, :2, 0]
     assert fwd[0] * p_enu[1] - fwd[1] * p_enu[0] < 0  # cross product negative: clockwise, i.e. right
+
+
+def _drive_on_shifted_map(offset_sigma_m: float, shift=(1.0, -0.8)):
+    """Localize a perfect-odometry drive along a street whose map lies ``shift`` away from the buildings the
+    radar sees: (final pose error m, final estimated offset, logs)."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    rings = street(length=300.0)
+    seen = walls_from_rings(rings)
+    mapped = walls_from_rings([r + np.asarray(shift) for r in rings])
+    p = LocalizationParams.model_validate({"filter": {
+        "q_longitudinal_m2": 0.001, "q_lateral_m2": 0.01, "q_yaw_rad2": 1e-5,
+        "offset_init_sigma_m": offset_sigma_m, "q_offset_m2": 1e-4}})
+    loc = OsmLocalizer(mapped, p, LocalizationVariant(features="peaks", odometry="cfear3"), np.zeros(3))
+    rng = np.random.default_rng(3)
+    logs = []
+    for i in range(100):
+        truth = np.array([2.0 * i, 0.0, 0.0])
+        x, row = loc.step(250_000 * i, truth, sample_points(seen, truth, rng, spacing=1.0))
+        logs.append(row)
+    return float(np.hypot(*(x[:2] - truth[:2]))), loc.ekf.offset, logs
+
+
+def test_the_filter_learns_the_maps_offset_from_the_first_pose():
+    # Radar-OSM's EKF (no offset state) follows the map: it ends about the map's shift away from the truth
+    err_plain, off_plain, _ = _drive_on_shifted_map(0.0)
+    assert err_plain > 0.8 and np.all(off_plain == 0)
+    # with the offset state the registrations, starting from the true first pose, teach the filter the shift
+    err, off, logs = _drive_on_shifted_map(3.0)
+    assert err < 0.3 < err_plain
+    assert np.allclose(off, [1.0, -0.8], atol=0.3)
+    assert logs[-1].offset_x_m == pytest.approx(off[0]) and sum(r.registered for r in logs) > 80

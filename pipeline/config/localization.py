@@ -72,6 +72,10 @@ class FilterParams(Section):
     init_sigma_rad: float = Field(0.02, gt=0)
     gate_m: float = Field(3.0, gt=0, description="registration correction larger than this is rejected")
     gate_rad: float = Field(0.2, gt=0)
+    offset_init_sigma_m: float = Field(
+        0.0, ge=0, description="prior sigma of the map's translation offset, a state of the filter (our addition); "
+        "0: no offset state (Radar-OSM's EKF)")
+    q_offset_m2: float = Field(0.0, ge=0, description="random walk of the map offset per q_period_s (m^2)")
     q_yaw_by_odometry_rad2: dict[str, Annotated[float, Field(ge=0)]] = Field(
         default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
         "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")

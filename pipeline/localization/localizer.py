@@ -3,7 +3,8 @@
 ``OsmLocalizer(walls, cfg, variant, x0).step(t_us, pose_odom, points)`` takes, per radar scan, its
 time, the odometry pose of the vehicle plane frame in the odometry frame (x, y, yaw; see
 ``features``) and the scan's feature points [N, 2] in the vehicle plane frame (``None`` for dead
-reckoning), and returns the map-frame pose (easting, northing, yaw) and a log row.
+reckoning), and returns the pose (easting, northing, yaw) and a log row. The pose is in the map's frame, or
+with the filter's map-offset state (``filter.offset_init_sigma_m``) in the frame of the first INS pose.
 
 Frame helpers convert between Boreas radar poses (``T_enu_radar``, radar z down) and the planar
 state: ``flip`` = sign of the radar z axis' up component (-1 on Boreas).
@@ -77,6 +78,8 @@ class ScanLog:
     sd_yaw_rad: float = 0.0
     continuity_changed: int = 0
     tracked_walls: int = 0
+    offset_x_m: float = 0.0
+    offset_y_m: float = 0.0
 
 
 class OsmLocalizer:
@@ -100,12 +103,13 @@ class OsmLocalizer:
             self._correct(pose_odom, points, log)
         if self.track is not None:
             log.tracked_walls = int(self.track.tracked().sum())
-        sd = np.sqrt(np.diag(self.ekf.P))
+        sd = np.sqrt(np.diag(self.ekf.P)[:3])
         log.sd_x_m, log.sd_y_m, log.sd_yaw_rad = (float(v) for v in sd)
+        log.offset_x_m, log.offset_y_m = (float(v) for v in self.ekf.offset)
         return self.ekf.x.copy(), log
 
     def _correct(self, pose_odom: np.ndarray, points: np.ndarray, log: ScanLog) -> None:
-        cfg, x = self.cfg, self.ekf.x.copy()
+        cfg, x = self.cfg, self.ekf.map_pose  # where the scan meets the map: the pose moved by the map's offset
         log.features = len(points)
         stacked = self.stack.add(points, pose_odom)
         log.stacked = len(stacked)
@@ -140,7 +144,7 @@ class OsmLocalizer:
                     Rm = res.cov + np.diag([f.sigma_lateral_m**2, f.sigma_lateral_m**2, f.sigma_yaw_rad**2])
                     applied = self.ekf.update(z, Rm)
                     log.registered, log.odometry_only = True, False
-                    log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in applied)
+                    log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in applied[:3])
                     sd = np.sqrt(np.minimum(np.diag(Rm), 1e12))
                     log.meas_sd_x_m, log.meas_sd_y_m, log.meas_sd_yaw_rad = (float(v) for v in sd)
                     accepted = res.association
