@@ -584,6 +584,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # --variants semantic_odometry --only filter.q_yaw_rad2, 8 maps), 1e-5/1e-6/1e-7: data.val
                              # 0.631/0.576/0.575 m, purpose-made drives 0.569/0.569/0.568 (docs/localization.md, stop 28)
       only_building_imu: 1.0e-7
+    offset_init_sigma_m: 0.0 # the map's translation offset as a filter state (our addition): its prior sigma, m; 0: no
+                             # offset state, Radar-OSM's EKF (docs/localization.md, stop 29)
+    q_offset_m2: 0.0001      # random walk of that offset per q_period_s (m^2)
     q_period_s: 1.25
     sigma_lateral_m: 0.8     # Radar-OSM measurement sigma (lateral 0.8 m), added to the registration's covariance
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad

@@ -175,6 +175,9 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
         changed = [r.continuity_changed for r in logs]
         log.info("%s %s: continuity changed %d associations in %d of %d scans", sequence, variant, sum(changed),
                  sum(c > 0 for c in changed), len(logs))
+    if p.filter.offset_init_sigma_m > 0 and var.features != "none" and logs:
+        log.info("%s %s: the map's offset estimated at (%+.2f, %+.2f) m (easting, northing) at the last scan",
+                 sequence, variant, logs[-1].offset_x_m, logs[-1].offset_y_m)
 
     out = Path(p.out_dir) / variant
     aux = out / sequence
