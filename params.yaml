@@ -571,7 +571,10 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # longitudinal error grows ~0.01 m^2 per 1.25 s: registrations on a map of misplaced outlines
                              # pull along the street more than the odometry drifts (docs/localization.md, stop 28). For
                              # a worse odometry raise it to its own drift (bench/odometry_noise.py measures it)
-    q_lateral_m2: 0.17       # lateral: Radar-OSM's 0.17 m^2 (0.01/0.04/0.17/0.3 alike on the purpose-made drives: 0.789/0.782/0.778/0.780)
+    q_lateral_m2: 0.01       # lateral (Radar-OSM: 0.17 m^2; CFEAR-3 drifts 0.005-0.03). Without the offset state below
+                             # 0.01-0.3 were alike; with it, chosen on validation drives (--score plain, 8 maps):
+                             # 1e-4/0.01/0.04/0.17: data.val 0.588/0.589/0.614/0.646 m, purpose-made drives
+                             # 0.01/0.17 0.733/0.828 m; flat below 0.01, so 0.01
     q_yaw_rad2: 0.00001      # yaw: Radar-OSM's 0.017 rad^2 (7.5 deg per 1.25 s) let registrations on a map with roof
                              # traces turn the heading 4-10 deg off, and the pose then slid off the map with the odometry
                              # (bench/diag_localization.py). CFEAR-3's own yaw error grows 3-5e-6 rad^2 per 1.25 s on a
@@ -584,9 +587,16 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # --variants semantic_odometry --only filter.q_yaw_rad2, 8 maps), 1e-5/1e-6/1e-7: data.val
                              # 0.631/0.576/0.575 m, purpose-made drives 0.569/0.569/0.568 (docs/localization.md, stop 28)
       only_building_imu: 1.0e-7
-    offset_init_sigma_m: 0.0 # the map's translation offset as a filter state (our addition): its prior sigma, m; 0: no
-                             # offset state, Radar-OSM's EKF (docs/localization.md, stop 29)
-    q_offset_m2: 0.0001      # random walk of that offset per q_period_s (m^2)
+    offset_init_sigma_m: 6.0 # the map's translation offset as a filter state (our addition): its prior sigma, m; 0: no
+                             # offset state, Radar-OSM's EKF. Registrations measure the pose moved by the offset; from
+                             # the true first pose the filter learns it. Chosen on validation drives only
+                             # (bench/tune_localization.py --score plain: mean error against the INS, 4 map variants):
+                             # 0/1.5/3/6/12: data.val (8 maps) 1.833/0.701/0.669/0.666/0.665 m, purpose-made drives
+                             # (4 maps) 1.954/0.845/0.828/0.829 m (to 6); flat from 3, pooled 1:2 by drives 3 and 6
+                             # tie, so 6 (docs/localization.md, stop 29)
+    q_offset_m2: 0.001       # random walk of that offset per q_period_s (m^2): 1e-5/1e-4/1e-3/2.8e-3: data.val
+                             # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
+                             # both sets: 1e-3
     q_period_s: 1.25
     sigma_lateral_m: 0.8     # Radar-OSM measurement sigma (lateral 0.8 m), added to the registration's covariance
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
