@@ -218,6 +218,7 @@ def main(argv: list[str] | None = None) -> dict:
     base = yaml.safe_load(Path(args.params).read_text())
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
     scored = "mean error m" if args.score == "plain" else "mean error m with the drive's constant offset removed"
+    pick = 0 if args.score == "plain" else 1  # in errors_m's (mean error, offset removed)
     print(f"{split} {seqs}; variants {variants} (odometry {odometries}); score: -({scored}) over variants and "
           "sequences, higher is better; shown: mean error / offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
@@ -259,7 +260,7 @@ def main(argv: list[str] | None = None) -> dict:
                     with quiet_stages(f"localize_osm on {s}, map {k}"):
                         localize_osm(sequence=s, variant=variants, params=pfile)
                     row = {v: errors_m(p, s, Path(out) / v / f"{s}.txt") for v in variants}
-                    errors += [e[0] if args.score == "plain" else e[1] for e in row.values()]
+                    errors += [e[pick] for e in row.values()]
                     print(f"      {s}" + (f" map {k}" if len(maps) > 1 else "") + ": "
                           + "  ".join(f"{v} {e:.4f} / {o:.4f} m" for v, (e, o) in row.items()), flush=True)
             return -float(np.mean(errors))
@@ -267,8 +268,7 @@ def main(argv: list[str] | None = None) -> dict:
         start = {k: _get(base["localization"], k) for k in grids}
         best, final = coordinate_search(start, grids, score, rounds=args.rounds, bounds=BOUNDS,
                                         max_extend=args.max_extend)
-    what = "mean error" if args.score == "plain" else "mean error, offset removed"
-    print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids) + f"   ({what} {-final:.4f} m)")
+    print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids) + f"   ({scored} {-final:.4f})")
     return best
 
 

@@ -30,6 +30,9 @@ class PoseEkf:
         self.s[:3] = np.asarray(x0, float)
         sig = [cfg.init_sigma_m, cfg.init_sigma_m, cfg.init_sigma_rad] + [cfg.offset_init_sigma_m] * (n - 3)
         self.P = np.diag(np.square(sig))
+        self.H = np.eye(3, n)  # a registration measures the map pose: the pose, plus the offset where it is a state
+        if self.offset_state:
+            self.H[0, 3] = self.H[1, 4] = 1.0
 
     @property
     def x(self) -> np.ndarray:
@@ -59,14 +62,12 @@ class PoseEkf:
         f = max(dt_s, 0.0) / self.cfg.q_period_s
         Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * f
         self.s[:3] = se2.compose(self.s[:3], u)
-        if not self.offset_state:
-            self.P = F @ self.P @ F.T + G @ Q @ G.T
-            return
-        F5, Q5 = np.eye(5), np.zeros((5, 5))
-        F5[:3, :3] = F
-        Q5[:3, :3] = G @ Q @ G.T
-        Q5[3, 3] = Q5[4, 4] = self.cfg.q_offset_m2 * f
-        self.P = F5 @ self.P @ F5.T + Q5
+        n = len(self.s)
+        Fn, Qn = np.eye(n), np.zeros((n, n))
+        Fn[:3, :3] = F
+        Qn[:3, :3] = G @ Q @ G.T
+        Qn[3:, 3:] = np.eye(n - 3) * self.cfg.q_offset_m2 * f  # the offset's random walk (nothing without it)
+        self.P = Fn @ self.P @ Fn.T + Qn
 
     def innovation(self, z: np.ndarray) -> np.ndarray:
         y = np.asarray(z, float) - self.map_pose
@@ -77,17 +78,9 @@ class PoseEkf:
         """Correct with a measurement ``z`` of the map pose, covariance ``R``; returns the applied correction of
         the state (pose, then offset)."""
         y = self.innovation(z)
-        if not self.offset_state:
-            S = self.P + R
-            K = self.P @ np.linalg.inv(S)
-            I_K = np.eye(3) - K
-        else:
-            H = np.zeros((3, 5))
-            H[:, :3] = np.eye(3)
-            H[0, 3] = H[1, 4] = 1.0
-            S = H @ self.P @ H.T + R
-            K = self.P @ H.T @ np.linalg.inv(S)
-            I_K = np.eye(5) - K @ H
+        H = self.H
+        K = self.P @ H.T @ np.linalg.inv(H @ self.P @ H.T + R)
+        I_K = np.eye(len(self.s)) - K @ H
         ds = K @ y
         self.s = self.s + ds
         self.s[2] = se2.wrap(self.s[2])
