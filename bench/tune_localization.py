@@ -20,6 +20,10 @@ localizer still follows the map.
 A coordinate search (``bench/tuning.py``) goes one key at a time and extends a grid while its best value
 lies on an edge. Neither the training nor the test drives are touched.
 
+Beside the score, each setting prints the issue's other per-drive targets on these drives: per variant, in
+how many drive-maps it ends nearer the truth than dead reckoning (``odometry_only``, run alongside) and
+in how many its error stays bounded (the second half's p95 at most 1.25 times the first half's).
+
 On a map whose outlines are displaced per building (the default synthetic map's roof traces) the score of a
 single drive and map moves by a metre between neighbouring settings: which walls the filter locks onto
 decides it. ``--map-draws N`` scores every setting on N maps of the synthetic city: the params' map and N-1
@@ -51,7 +55,8 @@ from tuning import add_search_args, coordinate_search, grids_from_args, quiet_st
 
 from stages.common import load_params  # noqa: E402
 
-# localization.<section>.<key>: every value here is "our choice" in params.yaml (Radar-OSM publishes the rest).
+# localization.<section>.<key>: every value here is "our choice" in params.yaml (Radar-OSM publishes the rest),
+# and the Radar-OSM values the offset state (ours) changes the balance of: the process and measurement noise.
 # filter.q_yaw_rad2 reaches only the variants whose odometry has no filter.q_yaw_by_odometry_rad2 entry (in
 # params.yaml: all but semantic_odometry); that one is chosen by scoring its variant alone (docs/localization.md)
 GRID = {
@@ -68,13 +73,14 @@ GRID = {
     "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],
     "filter.offset_init_sigma_m": [0.0, 1.5, 3.0],  # the map-offset state: score with --score plain (docstring)
     "filter.q_offset_m2": [1e-5, 1e-4, 1e-3],
+    "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
           "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
           "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
-          "filter.q_offset_m2": (1e-7, 1.0)}
+          "filter.q_offset_m2": (1e-7, 1.0), "filter.sigma_lateral_m": (0.05, 10.0)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 
@@ -135,6 +141,24 @@ def errors_m(p, seq_name: str, tum_txt: Path) -> tuple[float, float]:
     localization trajectory (Boreas odometry format) against the INS."""
     r = drive_errors(p, seq_name, tum_txt)
     return r.mean_error_m, r.offset_removed_mean_m
+
+
+BOUNDED_RATIO = 1.25  # issue 11: p95 of a drive's second half at most this times the first half's
+
+
+def target_counts(runs: dict[str, list], dead: list) -> list[str]:
+    """Issue 11's two per-drive targets besides the mean error, counted over the drive-maps of one setting:
+    how many of a variant's runs (``LocError`` per drive and map, in the order of ``dead``, dead reckoning's
+    ``LocError`` of the same drives) end nearer the truth than dead reckoning, and how many are bounded (the
+    second half's p95 at most ``BOUNDED_RATIO`` times the first's). A report, not the score."""
+    lines = []
+    for v, rs in runs.items():
+        below = sum(r.end_error_m < o.end_error_m for r, o in zip(rs, dead, strict=True))
+        ratio = [r.p95_second_half_m / r.p95_first_half_m for r in rs]
+        bounded = sum(x <= BOUNDED_RATIO for x in ratio)
+        lines.append(f"{v}: end below dead reckoning {below}/{len(rs)}, bounded {bounded}/{len(rs)} "
+                     f"(p95 2nd/1st half median {np.median(ratio):.2f}x, max {max(ratio):.2f}x)")
+    return lines
 
 
 def add_drive_args(ap: argparse.ArgumentParser) -> None:
@@ -223,7 +247,7 @@ def main(argv: list[str] | None = None) -> dict:
           "sequences, higher is better; shown: mean error / offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
         q = make_inputs(base, p, seqs, d, odometries, args.model_dir if segment else None)
-        q["localization"]["variants"] = variants
+        q["localization"]["variants"] = ["odometry_only", *variants]  # dead reckoning: the end-error target
         maps = [None]  # None: the params' build_map.osm
         if args.map_draws > 1:
             from pipeline.sim.dataset import city
@@ -248,7 +272,7 @@ def main(argv: list[str] | None = None) -> dict:
             for key, value in setting.items():
                 section, name = key.split(".")
                 r["localization"][section][name] = value
-            errors = []
+            errors, runs_of, dead = [], {v: [] for v in variants}, []
             label = ", ".join(f"{k}={v}" for k, v in setting.items())
             print(f"    {label}", flush=True)
             for k in range(len(maps)):
@@ -258,11 +282,16 @@ def main(argv: list[str] | None = None) -> dict:
                 pfile.write_text(yaml.safe_dump(r))
                 for s in seqs:
                     with quiet_stages(f"localize_osm on {s}, map {k}"):
-                        localize_osm(sequence=s, variant=variants, params=pfile)
-                    row = {v: errors_m(p, s, Path(out) / v / f"{s}.txt") for v in variants}
-                    errors += [e[pick] for e in row.values()]
+                        localize_osm(sequence=s, variant=r["localization"]["variants"], params=pfile)
+                    row = {v: drive_errors(p, s, Path(out) / v / f"{s}.txt") for v in variants}
+                    dead.append(drive_errors(p, s, Path(out) / "odometry_only" / f"{s}.txt"))
+                    for v, e in row.items():
+                        runs_of[v].append(e)
+                        errors.append((e.mean_error_m, e.offset_removed_mean_m)[pick])
                     print(f"      {s}" + (f" map {k}" if len(maps) > 1 else "") + ": "
-                          + "  ".join(f"{v} {e:.4f} / {o:.4f} m" for v, (e, o) in row.items()), flush=True)
+                          + "  ".join(f"{v} {e.mean_error_m:.4f} / {e.offset_removed_mean_m:.4f} m"
+                                      for v, e in row.items()), flush=True)
+            print("\n".join(f"      targets, {t}" for t in target_counts(runs_of, dead)), flush=True)
             return -float(np.mean(errors))
 
         start = {k: _get(base["localization"], k) for k in grids}

@@ -155,6 +155,9 @@ def test_tune_localization_runs_on_the_val_split(val_project, capsys):
                      out), out
     errors = [float(e) for e in re.findall(r"(?:hong|semantic_data) (\d+\.\d{4}) / \d+\.\d{4} m", out)]
     assert len(errors) == 4 and all(0 <= e < 20 for e in errors), out  # two settings x two variants, in metres
+    targets = re.findall(r"targets, (hong|semantic_data): end below dead reckoning ([01])/1, bounded ([01])/1 "
+                         r"\(p95 2nd/1st half median \d+\.\d\dx, max \d+\.\d\dx\)", out)
+    assert [v for v, _, _ in targets] == ["hong", "semantic_data"] * 2, out  # per variant, for each setting
     start = yaml.safe_load((val_project / "params.yaml").read_text())["localization"]["registration"]["loss_scale_m"]
     assert len(_grids(out)) == 1 and best["registration.loss_scale_m"] in (1.0, start), out
     assert f"chosen: localization.registration.loss_scale_m={best['registration.loss_scale_m']}" in out, out
@@ -261,3 +264,17 @@ def test_class_threshold_sweep_counts_iou_at_every_threshold(val_project):
     share = sum((lab[2].astype(bool) & m).sum() for _, lab, m in scans) / sum(m.sum() for _, _, m in scans)
     assert iou.shape == (len(mod.GRID), 3)
     assert np.allclose(iou[:, 2], share) and np.all(iou[:, :2] == 0)
+
+
+def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_on_the_same_drive():
+    from pipeline.metrics.localization import LocError
+
+    def run(end, first, second):
+        return LocError(mean_error_m=1.0, median_error_m=1.0, p95_error_m=1.0, max_error_m=1.0, end_error_m=end,
+                        lateral_rmse_m=1.0, longitudinal_rmse_m=1.0, yaw_rmse_deg=1.0, p95_first_half_m=first,
+                        p95_second_half_m=second, offset_removed_mean_m=1.0, scans=10)
+
+    dead = [run(5.0, 1.0, 6.0), run(2.0, 1.0, 6.0)]
+    lines = _script("tune_localization").target_counts({"hong": [run(1.0, 1.0, 1.25), run(3.0, 2.0, 3.0)]}, dead)
+    # the first run ends nearer than dead reckoning and is bounded (1.25x); the second ends further, 1.5x
+    assert lines == ["hong: end below dead reckoning 1/2, bounded 1/2 (p95 2nd/1st half median 1.38x, max 1.50x)"]
