@@ -598,7 +598,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
                              # both sets: 1e-3
     q_period_s: 1.25
-    sigma_lateral_m: 0.8     # Radar-OSM measurement sigma (lateral 0.8 m), added to the registration's covariance
+    sigma_lateral_m: 2.4     # measurement sigma (m) added to the registration's covariance in x and y (Radar-OSM: 0.8
+                             # lateral). The Hessian sees the points' noise, not the map's: outlines misplaced by 1-7 m
+                             # per building, the same in scan after scan. Re-chosen with the offset state on validation
+                             # drives only (bench/tune_localization.py --score plain, 4 map variants) 0.4/0.8/1.2/1.6/2.4/
+                             # 3.6: data.val (8 maps) 0.647/0.607/0.561/0.546/0.530/0.534 m, purpose-made drives
+                             # (4 maps) 0.802/0.730/-/0.687/0.670/0.685 m: 2.4 best on both (docs/localization.md, stop 30)
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
