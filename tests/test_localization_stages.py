@@ -75,6 +75,10 @@ def project(tmp_path_factory):
     # this odometry is 3 % long (~0.1 m^2 per 1.25 s along the track, ten times CFEAR-3's drift, for which the
     # default 1e-3 is set): the filter is told so, with Radar-OSM's longitudinal process noise
     params["localization"]["filter"]["q_longitudinal_m2"] = 0.4
+    # and its heading drifts 0.004 rad per scan (0.02 rad per 1.25 s, ~4e-4 rad^2: a hundred times CFEAR-3's
+    # random walk, for which the default 1e-5 is set), for every odometry variant the fixture writes
+    params["localization"]["filter"]["q_yaw_rad2"] = 4e-4
+    params["localization"]["filter"]["q_yaw_by_odometry_rad2"] = {}
     params["build_map"]["out_dir"] = str(root / "map")
     params["evaluate_localization"].update(metrics_path=str(root / "metrics" / "localization.json"),
                                            report_dir=str(root / "reports"))
