@@ -557,7 +557,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     max_normal_angle_rad: 0.35  # Radar-OSM: normals within 0.35 rad
     loss: cauchy             # our choice (the issue allows Huber or Cauchy)
     loss_scale_m: 5.0        # our choice, tuned (below); above the 2 m association gate the Cauchy loss is ~quadratic
-                             # (purpose-made drives shaped like the test drives prefer 3: docs/localization.md)
+                             # (purpose-made drives shaped like the test drives preferred 3 at stop 25; at stop 30's
+                             # settings 3/5 tie: data.val 0.5288/0.5304, purpose-made 0.6701/0.6698; docs/localization.md)
     rounds: 5                # re-association rounds (our choice, not tuned)
     iterations: 3            # Gauss-Newton steps per round (our choice, not tuned)
     min_associations: 6      # fewer associated surface points: no registration, odometry only (our choice)
@@ -630,6 +631,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
     reach_m: 1.0             # a tracked wall seen from its own side stays a candidate 1 m beyond max_distance_m (tuned)
+                             # (stop 30, with the offset state, --score plain: 0/1/2 data.val 0.511/0.530/0.548,
+                             # purpose-made 0.675/0.670/0.678, pooled 1:2 0.620/0.623/0.634: a tie, 1 stays)
 
 evaluate_localization:       # position error of every localization variant over data.test (Table 5)
   baseline: hong             # improvement measured against this variant

@@ -136,13 +136,6 @@ def inputs_of(p, variants: list[str]) -> tuple[list[str], bool]:
     return odometries, segment
 
 
-def errors_m(p, seq_name: str, tum_txt: Path) -> tuple[float, float]:
-    """(mean 2-D position error, the same with the drive's constant offset removed) in metres of a
-    localization trajectory (Boreas odometry format) against the INS."""
-    r = drive_errors(p, seq_name, tum_txt)
-    return r.mean_error_m, r.offset_removed_mean_m
-
-
 BOUNDED_RATIO = 1.25  # issue 11: p95 of a drive's second half at most this times the first half's
 
 
@@ -242,7 +235,7 @@ def main(argv: list[str] | None = None) -> dict:
     base = yaml.safe_load(Path(args.params).read_text())
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
     scored = "mean error m" if args.score == "plain" else "mean error m with the drive's constant offset removed"
-    pick = 0 if args.score == "plain" else 1  # in errors_m's (mean error, offset removed)
+    field = "mean_error_m" if args.score == "plain" else "offset_removed_mean_m"  # the LocError field scored
     print(f"{split} {seqs}; variants {variants} (odometry {odometries}); score: -({scored}) over variants and "
           "sequences, higher is better; shown: mean error / offset removed", flush=True)
     with tempfile.TemporaryDirectory() as d:
@@ -287,7 +280,7 @@ def main(argv: list[str] | None = None) -> dict:
                     dead.append(drive_errors(p, s, Path(out) / "odometry_only" / f"{s}.txt"))
                     for v, e in row.items():
                         runs_of[v].append(e)
-                        errors.append((e.mean_error_m, e.offset_removed_mean_m)[pick])
+                        errors.append(getattr(e, field))
                     print(f"      {s}" + (f" map {k}" if len(maps) > 1 else "") + ": "
                           + "  ".join(f"{v} {e.mean_error_m:.4f} / {e.offset_removed_mean_m:.4f} m"
                                       for v, e in row.items()), flush=True)
