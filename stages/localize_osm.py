@@ -178,6 +178,10 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
     if p.filter.offset_init_sigma_m > 0 and var.features != "none" and logs:
         log.info("%s %s: the map's offset estimated at (%+.2f, %+.2f) m (easting, northing) at the last scan",
                  sequence, variant, logs[-1].offset_x_m, logs[-1].offset_y_m)
+    if p.filter.building_sigma_m > 0 and var.features != "none" and logs:
+        n = [r.building_states for r in logs]
+        log.info("%s %s: buildings' own shifts as filter states: %.1f per scan on average, at most %d", sequence,
+                 variant, sum(n) / len(n), max(n))
 
     out = Path(p.out_dir) / variant
     aux = out / sequence

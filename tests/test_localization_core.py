@@ -244,3 +244,74 @@ def test_the_filter_learns_the_maps_offset_from_the_first_pose():
     assert err < 0.3 < err_plain
     assert np.allclose(off, [1.0, -0.8], atol=0.3)
     assert logs[-1].offset_x_m == pytest.approx(off[0]) and sum(r.registered for r in logs) > 80
+
+
+def test_registration_reports_how_each_buildings_outline_moves_it():
+    from pipeline.odometry import se2
+
+    rng = np.random.default_rng(4)
+    rings = street(200) + [box(100, 40, 20, 10), box(60, -45, 10, 20)]
+    true = np.array([80.0, 1.0, 0.1])
+    sp = surface_points(sample_points(walls_from_rings(rings), true, rng), SurfaceParams())
+    R = se2.rot(true[2])
+    xy, nrm = sp.xy @ R.T + true[:2], sp.normal @ R.T
+
+    def fit(rings):
+        return register(walls_from_rings(rings), xy, nrm, true[:2], RegistrationParams())
+
+    base = fit(rings)
+    assert base.ok and base.observable == 3 and len(base.buildings) > 3
+    # the whole map shifted moves the result by that shift: the sensitivities sum to [I2; 0]
+    assert np.allclose(base.sensitivity.sum(axis=0), np.eye(3, 2), atol=1e-3)
+    # one building's outline moved by o: the result moves by about A_b o (linearised)
+    b = len(rings) - 2  # the box north of the street, its walls in both directions
+    o = np.array([0.3, -0.25])
+    moved = fit([r + o if k == b else r for k, r in enumerate(rings)])
+    A = base.sensitivity[list(base.buildings).index(b)]
+    assert np.linalg.norm(A @ o) > 0.02  # the building matters ...
+    assert np.allclose(moved.delta - base.delta, A @ o, atol=0.01)  # ... as predicted
+
+
+def _stand_before_a_misplaced_building(building_sigma_m: float, scans: int) -> float:
+    """A vehicle standing in a street whose map has the nearest northern building moved 1.5 m north; the
+    filter (no process noise to speak of) registers ``scans`` scans: its lateral pose error, m."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    rings = street(length=200.0)
+    truth = np.array([100.0, 0.0, 0.0])
+    bad = int(np.argmin([np.hypot(*(r[:-1].mean(axis=0) - truth[:2])) + 1e3 * (r[:, 1].min() < 0) for r in rings]))
+    mapped = walls_from_rings([r + [0.0, 1.5] if k == bad else r for k, r in enumerate(rings)])
+    p = LocalizationParams.model_validate({"filter": {
+        "q_longitudinal_m2": 1e-9, "q_lateral_m2": 1e-9, "q_yaw_rad2": 1e-12, "sigma_lateral_m": 0.8,
+        "building_sigma_m": building_sigma_m, "building_memory_scans": 8},
+        "registration": {"loss_scale_m": 5.0}})
+    loc = OsmLocalizer(mapped, p, LocalizationVariant(features="peaks", odometry="cfear3"), truth)
+    rng = np.random.default_rng(5)
+    for i in range(scans):
+        x, row = loc.step(250_000 * i, truth, sample_points(walls_from_rings(rings), truth, rng, spacing=1.0))
+        assert row.registered and row.building_states == (len(loc.ekf.buildings) if building_sigma_m else 0)
+    return abs(x[1])
+
+
+def test_building_states_count_a_misplaced_building_once_not_every_scan():
+    # white measurement noise: every scan of the same misplaced building is new evidence, the pose creeps north
+    white = [_stand_before_a_misplaced_building(0.0, n) for n in (1, 40)]
+    assert white[1] > 2.5 * white[0] and white[1] > 0.15
+    # as filter states the buildings' shifts absorb what repeats: the pose moves less, and creeps less
+    held = [_stand_before_a_misplaced_building(2.0, n) for n in (1, 40)]
+    assert held[1] < 0.45 * white[1] and held[1] - held[0] < 0.5 * (white[1] - white[0])
+
+
+def test_ekf_building_states_enter_and_leave():
+    cfg = FilterParams(building_sigma_m=2.0)
+    f = PoseEkf(np.zeros(3), cfg)
+    f.add_buildings([7, 3, 7])
+    assert f.buildings == [7, 3] and f.P.shape == (7, 7) and f.P[5, 5] == pytest.approx(4.0)
+    A = np.array([np.eye(3, 2), np.zeros((3, 2))])
+    f.update(np.array([1.0, 0.0, 0.0]), np.eye(3) * 1e-4, buildings=[7, 3], sensitivity=A)
+    # the pose (sigma 0.5) and building 7 (sigma 2) share the 1 m by their variances
+    assert f.x[0] == pytest.approx(0.25 / 4.25, abs=1e-3)
+    assert f.building_shift(7)[0] == pytest.approx(4.0 / 4.25, abs=1e-3) and np.all(f.building_shift(3) == 0)
+    f.drop_buildings([7])
+    assert f.buildings == [3] and f.P.shape == (5, 5) and len(f.s) == 5 and np.all(f.building_shift(7) == 0)

@@ -76,6 +76,11 @@ class FilterParams(Section):
         0.0, ge=0, description="prior sigma of the map's translation offset, a state of the filter (our addition); "
         "0: no offset state (Radar-OSM's EKF)")
     q_offset_m2: float = Field(0.0, ge=0, description="random walk of the map offset per q_period_s (m^2)")
+    building_sigma_m: float = Field(
+        0.0, ge=0, description="prior sigma of each registered building's own outline shift, a filter state while "
+        "in use (our addition); 0: no building states")
+    building_memory_scans: int = Field(
+        20, ge=1, description="a building state is marginalised out this many scans after a registration last used it")
     q_yaw_by_odometry_rad2: dict[str, Annotated[float, Field(ge=0)]] = Field(
         default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
         "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")

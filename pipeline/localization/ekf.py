@@ -11,6 +11,14 @@ with that sigma and walks ``q_offset_m2`` per ``q_period_s``. Since the filter s
 and the odometry drifts slowly, the first registrations mostly teach it the map's offset; later, only the
 sum ``x + b`` is observed, and the two share each correction by their uncertainties. With sigma 0 the state
 is the pose alone, the EKF of Radar-OSM.
+
+With ``building_sigma_m`` > 0 each building the registrations use also gets a state (our addition): its
+outline's own shift ``d_k`` (easting, northing) beyond ``b``, prior zero with that sigma, constant while it
+stays in the state. A registration then measures ``x + b + sum_k A_k d_k``, with ``A_k`` [3, 2] the
+registration's sensitivity to that building's outline (``registration.building_sensitivity``). A map's error
+is a property of each building, the same in every scan that sees it: as states, a building seen in twenty
+scans can move the pose by one building's worth of evidence, not twenty. A building unused for
+``building_memory_scans`` scans is marginalised out (its rows and columns dropped).
 """
 
 from __future__ import annotations
@@ -33,6 +41,43 @@ class PoseEkf:
         self.H = np.eye(3, n)  # a registration measures the map pose: the pose, plus the offset where it is a state
         if self.offset_state:
             self.H[0, 3] = self.H[1, 4] = 1.0
+        self.base = n  # pose (and offset) states; building states follow, two each, in ``buildings`` order
+        self.buildings: list[int] = []
+        self.slot: dict[int, int] = {}  # building id -> index of its first state
+
+    def add_buildings(self, ids) -> None:
+        """Give each building of ``ids`` not yet in the state a zero shift with prior ``building_sigma_m``."""
+        new = list(dict.fromkeys(int(b) for b in ids if int(b) not in self.slot))
+        if not new:
+            return
+        n, k = len(self.s), 2 * len(new)
+        self.s = np.concatenate([self.s, np.zeros(k)])
+        P = np.zeros((n + k, n + k))
+        P[:n, :n] = self.P
+        P[n:, n:] = np.eye(k) * self.cfg.building_sigma_m**2
+        self.P = P
+        self.buildings += new
+        self._reindex()
+
+    def drop_buildings(self, ids) -> None:
+        """Marginalise the buildings ``ids`` out of the state (a Gaussian's marginal: drop rows and columns)."""
+        gone = {int(b) for b in ids} & set(self.slot)
+        if not gone:
+            return
+        keep = np.ones(len(self.s), bool)
+        for b in gone:
+            keep[self.slot[b]:self.slot[b] + 2] = False
+        self.s, self.P = self.s[keep], self.P[np.ix_(keep, keep)]
+        self.buildings = [b for b in self.buildings if b not in gone]
+        self._reindex()
+
+    def _reindex(self) -> None:
+        self.slot = {b: self.base + 2 * i for i, b in enumerate(self.buildings)}
+
+    def building_shift(self, b: int) -> np.ndarray:
+        """The estimated shift of building ``b``'s outline beyond the map offset (zero when not a state)."""
+        k = self.slot.get(int(b))
+        return np.zeros(2) if k is None else self.s[k:k + 2].copy()
 
     @property
     def x(self) -> np.ndarray:
@@ -66,19 +111,33 @@ class PoseEkf:
         Fn, Qn = np.eye(n), np.zeros((n, n))
         Fn[:3, :3] = F
         Qn[:3, :3] = G @ Q @ G.T
-        Qn[3:, 3:] = np.eye(n - 3) * self.cfg.q_offset_m2 * f  # the offset's random walk (nothing without it)
+        Qn[3:self.base, 3:self.base] = np.eye(self.base - 3) * self.cfg.q_offset_m2 * f  # the offset's walk
         self.P = Fn @ self.P @ Fn.T + Qn
 
-    def innovation(self, z: np.ndarray) -> np.ndarray:
-        y = np.asarray(z, float) - self.map_pose
+    def _measurement(self, buildings, sensitivity) -> np.ndarray:
+        """[3, n] measurement Jacobian: the map pose, plus each building state's sensitivity."""
+        H = np.zeros((3, len(self.s)))
+        H[:, :self.base] = self.H
+        if buildings is not None:
+            for b, A in zip(buildings, sensitivity, strict=True):
+                k = self.slot.get(int(b))
+                if k is not None:
+                    H[:, k:k + 2] = A
+        return H
+
+    def innovation(self, z: np.ndarray, buildings=None, sensitivity=None, H: np.ndarray | None = None) -> np.ndarray:
+        """``z`` less the predicted measurement: the map pose, moved by the building shifts in the state."""
+        H = self._measurement(buildings, sensitivity) if H is None else H
+        y = np.asarray(z, float) - self.map_pose - H[:, self.base:] @ self.s[self.base:]
         y[2] = se2.wrap(y[2])
         return y
 
-    def update(self, z: np.ndarray, R: np.ndarray) -> np.ndarray:
-        """Correct with a measurement ``z`` of the map pose, covariance ``R``; returns the applied correction of
-        the state (pose, then offset)."""
-        y = self.innovation(z)
-        H = self.H
+    def update(self, z: np.ndarray, R: np.ndarray, buildings=None, sensitivity=None) -> np.ndarray:
+        """Correct with a measurement ``z`` of the map pose, covariance ``R``; ``buildings`` [B] and their
+        ``sensitivity`` [B, 3, 2] (those in the state) add their outline shifts to the prediction. Returns the
+        applied correction of the state (pose, offset, then building shifts)."""
+        H = self._measurement(buildings, sensitivity)
+        y = self.innovation(z, H=H)
         K = self.P @ H.T @ np.linalg.inv(H @ self.P @ H.T + R)
         I_K = np.eye(len(self.s)) - K @ H
         ds = K @ y

@@ -80,6 +80,7 @@ class ScanLog:
     tracked_walls: int = 0
     offset_x_m: float = 0.0
     offset_y_m: float = 0.0
+    building_states: int = 0
 
 
 class OsmLocalizer:
@@ -89,6 +90,8 @@ class OsmLocalizer:
         self.stack = ScanStack(cfg.surface.stack_scans)
         self.track = ContinuityTracker(cfg.continuity, len(walls)) if variant.continuity else None
         self._prev: tuple[int, np.ndarray] | None = None
+        self._scan = 0
+        self._seen: dict[int, int] = {}  # building id -> last scan a registration used it (building states)
 
     def step(self, t_us: int, pose_odom: np.ndarray, points: np.ndarray | None) -> tuple[np.ndarray, ScanLog]:
         log = ScanLog(t_us=int(t_us))
@@ -106,7 +109,18 @@ class OsmLocalizer:
         sd = np.sqrt(np.diag(self.ekf.P)[:3])
         log.sd_x_m, log.sd_y_m, log.sd_yaw_rad = (float(v) for v in sd)
         log.offset_x_m, log.offset_y_m = (float(v) for v in self.ekf.offset)
+        self._forget_buildings()
+        log.building_states = len(self.ekf.buildings)
+        self._scan += 1
         return self.ekf.x.copy(), log
+
+    def _forget_buildings(self) -> None:
+        """Marginalise the building states no registration used for ``building_memory_scans`` scans."""
+        old = [b for b, k in self._seen.items() if self._scan - k >= self.cfg.filter.building_memory_scans]
+        if old:
+            self.ekf.drop_buildings(old)
+            for b in old:
+                del self._seen[b]
 
     def _correct(self, pose_odom: np.ndarray, points: np.ndarray, log: ScanLog) -> None:
         cfg, x = self.cfg, self.ekf.map_pose  # where the scan meets the map: the pose moved by the map's offset
@@ -136,13 +150,18 @@ class OsmLocalizer:
                 log.observable, log.reg_rmse_m = res.observable, res.rmse_m
                 d = res.delta
                 f = cfg.filter
-                if np.hypot(d[0], d[1]) > f.gate_m or abs(d[2]) > f.gate_rad:
+                z = np.array([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+                bld = (res.buildings, res.sensitivity) if f.building_sigma_m > 0 else (None, None)
+                y = self.ekf.innovation(z, *bld)  # d, less the shifts of buildings already in the state
+                if np.hypot(y[0], y[1]) > f.gate_m or abs(y[2]) > f.gate_rad:
                     log.rejected, log.reason = True, "gated: disagrees with the prediction"
-                    log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in d)
+                    log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in y)
                 else:
-                    z = np.array([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
                     Rm = res.cov + np.diag([f.sigma_lateral_m**2, f.sigma_lateral_m**2, f.sigma_yaw_rad**2])
-                    applied = self.ekf.update(z, Rm)
+                    if f.building_sigma_m > 0:
+                        self.ekf.add_buildings(res.buildings)
+                        self._seen.update((int(b), self._scan) for b in res.buildings)
+                    applied = self.ekf.update(z, Rm, *bld)
                     log.registered, log.odometry_only = True, False
                     log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in applied[:3])
                     sd = np.sqrt(np.minimum(np.diag(Rm), 1e12))

@@ -83,11 +83,20 @@ def apply_delta(xy: np.ndarray, centre: np.ndarray, delta: np.ndarray) -> np.nda
     return np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]]) + centre + delta[:2]
 
 
+def _jacobian(p: np.ndarray, centre: np.ndarray, wn: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """[K, 3] derivative of each point's wall residual by (dx, dy, dtheta) at ``delta``."""
+    arm = p - centre
+    c, s = np.cos(delta[2]), np.sin(delta[2])
+    dq = np.column_stack([-s * arm[:, 0] - c * arm[:, 1], c * arm[:, 0] - s * arm[:, 1]])
+    return np.column_stack([wn[:, 0], wn[:, 1], np.sum(wn * dq, axis=1)])
+
+
 @dataclass
 class RegistrationResult:
     """``delta`` (dx, dy, dtheta) to apply about ``centre``; ``cov`` [3, 3] its covariance (unobservable
-    directions get ``UNOBSERVED`` variance); ``observable`` how many directions were; ``weights`` of the
-    final associated points (after the robust loss)."""
+    directions get ``UNOBSERVED`` variance); ``observable`` how many directions were; ``buildings`` the
+    buildings whose walls the final association used, ``sensitivity`` [B, 3, 2] how ``delta`` moves per metre
+    of each one's outline shift (:func:`building_sensitivity`)."""
 
     ok: bool
     delta: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -97,21 +106,43 @@ class RegistrationResult:
     rmse_m: float = float("nan")
     association: Association | None = None
     reason: str = ""
+    buildings: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    sensitivity: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 2)))
 
 
 UNOBSERVED = 1e6
 
 
-def _solve(H: np.ndarray, g: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
-    """Gauss-Newton step restricted to the observable directions of ``H``, judged in ``scale``-normalised
-    coordinates (metres, and radians times the rms lever arm) so the eigen ratio is unit-free."""
+def _observable_inverse(H: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
+    """Inverse of ``H`` restricted to its observable directions, judged in ``scale``-normalised coordinates
+    (metres, and radians times the rms lever arm) so the eigen ratio is unit-free; zero elsewhere."""
     S = np.diag(scale)
-    Hn = S @ H @ S
-    w, V = np.linalg.eigh(Hn)
+    w, V = np.linalg.eigh(S @ H @ S)
     keep = w > min_ratio * max(w.max(), 1e-12)
     inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
-    Hp = S @ (V * inv) @ V.T @ S
-    return -Hp @ g
+    return S @ (V * inv) @ V.T @ S
+
+
+def _solve(H: np.ndarray, g: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
+    """Gauss-Newton step restricted to the observable directions of ``H``."""
+    return -_observable_inverse(H, min_ratio, scale) @ g
+
+
+def building_sensitivity(
+    building: np.ndarray, J: np.ndarray, wn: np.ndarray, w: np.ndarray, Hp: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """How the registration's result moves when one building's outline moves: (buildings [B], A [B, 3, 2]).
+
+    A point on wall normal ``n`` of a building shifted by ``o`` has its residual lowered by ``n . o``, so the
+    Gauss-Newton solution ``-Hp J^T W r`` moves by ``A_b o`` with ``A_b = Hp sum_i w_i J_i n_i^T`` over the
+    building's points (linearised at the final pose). Summed over every building this is ``[I2; 0]`` where
+    the fit is fully observable: the whole map shifted moves the result by the same shift.
+    """
+    ids, inv = np.unique(building, return_inverse=True)
+    M = (w[:, None, None] * J[:, :, None]) * wn[:, None, :]  # [K, 3, 2]
+    S = np.zeros((len(ids), 3, 2))
+    np.add.at(S, inv, M)
+    return ids, np.einsum("ij,bjk->bik", Hp, S)
 
 
 def register(
@@ -152,13 +183,10 @@ def register(
         wn = walls.normal[a.wall]
         w0 = walls.p0[a.wall]
         p = xy[a.point]
-        arm = p - centre
         for _ in range(cfg.iterations):
             q = apply_delta(p, centre, delta)
             r = np.sum((q - w0) * wn, axis=1)
-            cth, sth = np.cos(delta[2]), np.sin(delta[2])
-            dq = np.column_stack([-sth * arm[:, 0] - cth * arm[:, 1], cth * arm[:, 0] - sth * arm[:, 1]])
-            J = np.column_stack([wn[:, 0], wn[:, 1], np.sum(wn * dq, axis=1)])
+            J = _jacobian(p, centre, wn, delta)
             w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
             H = (J * w[:, None]).T @ J
             g = (J * w[:, None]).T @ r
@@ -167,9 +195,13 @@ def register(
             if np.abs(step[:2]).max() < 1e-4 and abs(step[2]) < 1e-5:
                 break
     a, aw = last
-    q = apply_delta(xy[a.point], centre, delta)
-    r = np.sum((q - walls.p0[a.wall]) * walls.normal[a.wall], axis=1)
+    p = xy[a.point]
+    q = apply_delta(p, centre, delta)
+    wn = walls.normal[a.wall]
+    r = np.sum((q - walls.p0[a.wall]) * wn, axis=1)
     w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
+    Hp = _observable_inverse(H, cfg.min_eigen_ratio, scale)
+    ids, sens = building_sensitivity(walls.building[a.wall], _jacobian(p, centre, wn, delta), wn, w, Hp)
     # covariance: point noise through the Hessian of the weighted problem, unobservable directions huge
     Hn = np.diag(scale) @ H @ np.diag(scale)
     ev, V = np.linalg.eigh(Hn)
@@ -184,4 +216,6 @@ def register(
         associations=len(a),
         rmse_m=float(np.sqrt(np.sum(w * r**2) / max(np.sum(w), 1e-12))),
         association=a,
+        buildings=ids,
+        sensitivity=sens,
     )
