@@ -599,12 +599,19 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
                              # both sets: 1e-3
     q_period_s: 1.25
-    sigma_lateral_m: 2.4     # measurement sigma (m) added to the registration's covariance in x and y (Radar-OSM: 0.8
+    sigma_lateral_m: 1.6     # measurement sigma (m) added to the registration's covariance in x and y (Radar-OSM: 0.8
                              # lateral). The Hessian sees the points' noise, not the map's: outlines misplaced by 1-7 m
-                             # per building, the same in scan after scan. Re-chosen with the offset state on validation
-                             # drives only (bench/tune_localization.py --score plain, 4 map variants) 0.4/0.8/1.2/1.6/2.4/
-                             # 3.6: data.val (8 maps) 0.647/0.607/0.561/0.546/0.530/0.534 m, purpose-made drives
-                             # (4 maps) 0.802/0.730/-/0.687/0.670/0.685 m: 2.4 best on both (docs/localization.md, stop 30)
+                             # per building, the same in scan after scan. With the building states below, re-chosen on
+                             # validation drives only (bench/tune_localization.py --score plain, 4 map variants, building
+                             # sigma 1) 0.8/1.2/1.6/2.4: data.val (8 maps) 0.500/0.494/0.497/0.507 m, purpose-made drives
+                             # (4 maps) -/0.611/0.608/0.624 m; pooled 1:2 by drives 1.2/1.6 tie, so 1.6 (stop 30 without
+                             # building states: 2.4; docs/localization.md, stop 31)
+    building_sigma_m: 1.0    # each registered building's own outline shift as a filter state (our addition): its prior
+                             # sigma, m; 0: no building states. A map's error belongs to each building and repeats in
+                             # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
+                             # at measurement sigma 2.4, 0/1/2/4: data.val 0.530/0.507/0.519/0.590 m, purpose-made
+                             # 0.670/0.624/0.626/- m; at 1.2, 0.5/1/2: data.val 0.524/0.494/0.505 (docs/localization.md)
+    building_memory_scans: 20  # a building state is marginalised out 20 scans (5 s) after its last registration
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
