@@ -612,6 +612,7 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # at measurement sigma 2.4, 0/1/2/4: data.val 0.530/0.507/0.519/0.590 m, purpose-made
                              # 0.670/0.624/0.626/- m; at 1.2, 0.5/1/2: data.val 0.524/0.494/0.505 (docs/localization.md)
     building_memory_scans: 20  # a building state is marginalised out 20 scans (5 s) after its last registration
+    building_moves_walls: false  # register against each building state's walls moved back by its estimated shift
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02

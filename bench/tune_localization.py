@@ -76,6 +76,7 @@ GRID = {
     "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state
     "filter.building_sigma_m": [0.0, 1.0, 2.0],  # per-building outline shifts as filter states (0: none)
     "filter.building_memory_scans": [8, 20, 60],
+    "filter.building_moves_walls": [False, True],  # associate against where the building states put the walls
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),

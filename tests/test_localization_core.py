@@ -15,7 +15,7 @@ from pipeline.config.localization import (
 from pipeline.localization.continuity import ContinuityTracker, point_sides
 from pipeline.localization.ekf import PoseEkf
 from pipeline.localization.features import ScanStack, peak_points, surface_points
-from pipeline.localization.registration import register
+from pipeline.localization.registration import candidate_pairs, register
 from tests.localization_helpers import box, sample_points, street, walls_from_rings
 
 
@@ -272,25 +272,29 @@ def test_registration_reports_how_each_buildings_outline_moves_it():
     assert np.allclose(moved.delta - base.delta, A @ o, atol=0.01)  # ... as predicted
 
 
-def _stand_before_a_misplaced_building(building_sigma_m: float, scans: int) -> float:
-    """A vehicle standing in a street whose map has the nearest northern building moved 1.5 m north; the
-    filter (no process noise to speak of) registers ``scans`` scans: its lateral pose error, m."""
+def _stand_before_a_misplaced_building(building_sigma_m: float, scans: int, moves_walls: bool = False,
+                                       off_m: float = 1.5, loc_out: list | None = None) -> float:
+    """A vehicle standing in a street whose map has the nearest northern building moved ``off_m`` north; the
+    filter (no process noise to speak of) registers ``scans`` scans: its lateral pose error, m. ``loc_out``
+    receives the localizer and the misplaced building's id."""
     from pipeline.config.localization import LocalizationParams, LocalizationVariant
     from pipeline.localization.localizer import OsmLocalizer
 
     rings = street(length=200.0)
     truth = np.array([100.0, 0.0, 0.0])
     bad = int(np.argmin([np.hypot(*(r[:-1].mean(axis=0) - truth[:2])) + 1e3 * (r[:, 1].min() < 0) for r in rings]))
-    mapped = walls_from_rings([r + [0.0, 1.5] if k == bad else r for k, r in enumerate(rings)])
+    mapped = walls_from_rings([r + [0.0, off_m] if k == bad else r for k, r in enumerate(rings)])
     p = LocalizationParams.model_validate({"filter": {
         "q_longitudinal_m2": 1e-9, "q_lateral_m2": 1e-9, "q_yaw_rad2": 1e-12, "sigma_lateral_m": 0.8,
-        "building_sigma_m": building_sigma_m, "building_memory_scans": 8},
+        "building_sigma_m": building_sigma_m, "building_memory_scans": 8, "building_moves_walls": moves_walls},
         "registration": {"loss_scale_m": 5.0}})
     loc = OsmLocalizer(mapped, p, LocalizationVariant(features="peaks", odometry="cfear3"), truth)
     rng = np.random.default_rng(5)
     for i in range(scans):
         x, row = loc.step(250_000 * i, truth, sample_points(walls_from_rings(rings), truth, rng, spacing=1.0))
         assert row.registered and row.building_states == (len(loc.ekf.buildings) if building_sigma_m else 0)
+    if loc_out is not None:
+        loc_out += [loc, bad]
     return abs(x[1])
 
 
@@ -315,3 +319,31 @@ def test_ekf_building_states_enter_and_leave():
     assert f.building_shift(7)[0] == pytest.approx(4.0 / 4.25, abs=1e-3) and np.all(f.building_shift(3) == 0)
     f.drop_buildings([7])
     assert f.buildings == [3] and f.P.shape == (5, 5) and len(f.s) == 5 and np.all(f.building_shift(7) == 0)
+
+
+def test_moved_walls_reach_points_beyond_the_maps_outline():
+    walls = walls_from_rings([box(0.0, 10.0, 20.0, 10.0), box(40.0, 10.0, 20.0, 10.0)])  # south walls at y = 5
+    pt, up = np.array([[0.0, 2.0], [40.0, 2.0]]), np.array([[0.0, -1.0], [0.0, -1.0]])  # 3 m south of both
+    cfg = RegistrationParams()
+    assert len(candidate_pairs(walls, pt, up, cfg)[0]) == 0  # beyond the 2 m gate
+    shift = np.where(walls.building[:, None] == 0, [0.0, -2.5], 0.0)  # building 0 moved 2.5 m south
+    moved = walls.shifted(shift)
+    assert moved.tree_pad_m == pytest.approx(2.5) and np.all(moved.p0 == walls.p0 + shift)
+    pi, wi, dist = candidate_pairs(moved, pt, up, cfg)
+    assert list(pi) == [0] and walls.building[wi[0]] == 0 and dist[0] == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="shape"):
+        walls.shifted(shift[:3])
+
+
+def test_registering_against_moved_walls_changes_where_not_what_the_filter_measures():
+    # Where every point stays associated, moving the walls back by the building states' shifts and adding
+    # sum A_b d_b back is the same measurement: the same pose and shifts (a wrong sign doubles the shift).
+    runs = {}
+    for moves in (False, True):
+        out: list = []
+        err = _stand_before_a_misplaced_building(2.0, 20, moves_walls=moves, off_m=1.0, loc_out=out)
+        loc, bad = out
+        runs[moves] = (err, loc.ekf.building_shift(bad))
+        assert runs[moves][1][1] > 0.05  # the misplaced building's state has learnt part of its 1 m
+    assert runs[True][0] == pytest.approx(runs[False][0], abs=2e-3)
+    assert np.allclose(runs[True][1], runs[False][1], atol=5e-3)

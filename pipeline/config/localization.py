@@ -81,6 +81,9 @@ class FilterParams(Section):
         "in use (our addition); 0: no building states")
     building_memory_scans: int = Field(
         20, ge=1, description="a building state is marginalised out this many scans after a registration last used it")
+    building_moves_walls: bool = Field(
+        False, description="associate and register against each building state's walls moved by its estimated "
+        "shift (where the filter believes the building is), not the map's outline")
     q_yaw_by_odometry_rad2: dict[str, Annotated[float, Field(ge=0)]] = Field(
         default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
         "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")

@@ -92,6 +92,7 @@ class OsmLocalizer:
         self._prev: tuple[int, np.ndarray] | None = None
         self._scan = 0
         self._seen: dict[int, int] = {}  # building id -> last scan a registration used it (building states)
+        self._walls_of: dict[int, np.ndarray] | None = None  # building id -> its wall indices (building_moves_walls)
 
     def step(self, t_us: int, pose_odom: np.ndarray, points: np.ndarray | None) -> tuple[np.ndarray, ScanLog]:
         log = ScanLog(t_us=int(t_us))
@@ -122,6 +123,22 @@ class OsmLocalizer:
             for b in old:
                 del self._seen[b]
 
+    def _walls_now(self) -> tuple[WallMap, dict[int, np.ndarray]]:
+        """The walls to register against, and the building states' shifts: with ``filter.building_moves_walls``,
+        each building state's walls moved back by its estimated shift (the shift is the map's error, map less
+        world: the walls then lie where the filter believes the building stands); else the map's walls."""
+        if not (self.cfg.filter.building_moves_walls and self.ekf.buildings):
+            return self.walls, {}
+        if self._walls_of is None:
+            order = np.argsort(self.walls.building, kind="stable")
+            ids, start = np.unique(self.walls.building[order], return_index=True)
+            self._walls_of = dict(zip(ids.tolist(), np.split(order, start[1:]), strict=True))
+        shift = np.zeros_like(self.walls.p0)
+        shifts = {b: self.ekf.building_shift(b) for b in self.ekf.buildings}
+        for b, d in shifts.items():
+            shift[self._walls_of[b]] = -d
+        return self.walls.shifted(shift), shifts
+
     def _correct(self, pose_odom: np.ndarray, points: np.ndarray, log: ScanLog) -> None:
         cfg, x = self.cfg, self.ekf.map_pose  # where the scan meets the map: the pose moved by the map's offset
         log.features = len(points)
@@ -137,10 +154,11 @@ class OsmLocalizer:
             R = se2.rot(x[2])
             xy, nrm = sp.xy @ R.T + x[:2], sp.normal @ R.T
             fn = None
+            walls, shifts = self._walls_now()
             if self.track is not None:
                 def fn(q, n):
-                    return self.track.associate(self.walls, q, n, sides, cfg.registration)
-            res = register(self.walls, xy, nrm, x[:2], cfg.registration, weights=np.ones(len(xy)), associate_fn=fn)
+                    return self.track.associate(walls, q, n, sides, cfg.registration)
+            res = register(walls, xy, nrm, x[:2], cfg.registration, weights=np.ones(len(xy)), associate_fn=fn)
             log.associations = res.associations
             if self.track is not None:
                 log.continuity_changed = self.track.changed
@@ -152,6 +170,10 @@ class OsmLocalizer:
                 f = cfg.filter
                 z = np.array([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
                 bld = (res.buildings, res.sensitivity) if f.building_sigma_m > 0 else (None, None)
+                if shifts:  # registered against moved walls: z + sum A_b d_b is the fit to the map's own outlines
+                    for b, A in zip(res.buildings, res.sensitivity, strict=True):
+                        if int(b) in shifts:
+                            z = z + A @ shifts[int(b)]
                 y = self.ekf.innovation(z, *bld)  # d, less the shifts of buildings already in the state
                 if np.hypot(y[0], y[1]) > f.gate_m or abs(y[2]) > f.gate_rad:
                     log.rejected, log.reason = True, "gated: disagrees with the prediction"

@@ -39,7 +39,7 @@ def candidate_pairs(walls: WallMap, xy: np.ndarray, normal: np.ndarray, cfg: Reg
     if len(xy) == 0:
         e = np.zeros(0, np.int64)
         return e, e, np.zeros(0)
-    pi, wi = walls.tree().query(shapely.points(xy), predicate="dwithin", distance=cfg.max_distance_m)
+    pi, wi = walls.tree().query(shapely.points(xy), predicate="dwithin", distance=cfg.max_distance_m + walls.tree_pad_m)
     if len(pi) == 0:
         e = np.zeros(0, np.int64)
         return e, e, np.zeros(0)

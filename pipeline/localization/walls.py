@@ -32,6 +32,7 @@ class WallMap:
     building: np.ndarray
     crs: str = "EPSG:32617"
     _tree: object = field(default=None, repr=False, compare=False)
+    tree_pad_m: float = field(default=0.0, repr=False, compare=False)  # how far walls lie from their tree's lines
 
     def __post_init__(self) -> None:
         n = len(self.p0)
@@ -61,6 +62,16 @@ class WallMap:
 
             self._tree = STRtree(shapely.linestrings(np.stack([self.p0, self.p1], axis=1)))
         return self._tree
+
+    def shifted(self, shift: np.ndarray) -> WallMap:
+        """These walls moved by ``shift`` [W, 2] (m, one per wall), sharing this map's tree: a query must reach
+        ``tree_pad_m`` (the largest shift) further, and the exact distances use the moved end points."""
+        shift = np.asarray(shift, float)
+        if shift.shape != self.p0.shape:
+            raise ValueError(f"wall shift has shape {shift.shape}, expected {self.p0.shape}")
+        pad = float(np.sqrt(np.max(np.sum(shift**2, axis=1)))) if len(shift) else 0.0
+        return WallMap(self.p0 + shift, self.p1 + shift, self.normal, self.building, self.crs, _tree=self.tree(),
+                       tree_pad_m=self.tree_pad_m + pad)
 
     def save(self, path: str | Path) -> Path:
         """Write the walls to ``path`` (.npz) atomically."""
