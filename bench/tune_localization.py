@@ -68,6 +68,7 @@ GRID = {
     "continuity.down_weight": [0.05, 0.2, 0.5],
     "continuity.bonus_m": [0.0, 0.5, 1.0],
     "continuity.reach_m": [0.0, 1.0, 2.0],
+    "continuity.memory_scans": [4, 8, 20],
     "filter.q_yaw_rad2": [0.017, 0.001, 0.0001],
     "filter.q_lateral_m2": [0.17, 0.04, 0.01],
     "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],
@@ -81,7 +82,8 @@ GRID = {
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
-          "continuity.reach_m": (0.0, 8.0), "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
+          "continuity.reach_m": (0.0, 8.0), "continuity.memory_scans": (1, 400),
+          "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
           "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
           "filter.q_offset_m2": (1e-7, 1.0), "filter.sigma_lateral_m": (0.05, 10.0),
           "filter.building_sigma_m": (0.0, 20.0), "filter.building_memory_scans": (1, 400)}

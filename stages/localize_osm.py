@@ -71,8 +71,9 @@ def main(
     groups = feature_groups(p, names)
     workers = min(cfg.compute.resolved(), len(groups))
     if workers <= 1:
-        for group in groups:
-            _localize_group(cfg, sequence, group, inputs)
+        with one_blas_thread():
+            for group in groups:
+                _localize_group(cfg, sequence, group, inputs)
         return
     del inputs  # each worker process opens its variants' inputs itself
     import multiprocessing as mp
@@ -104,9 +105,20 @@ def feature_groups(p, names: list[str]) -> list[list[str]]:
     return sorted(groups.values(), key=lambda g: (p.definitions[g[0]].features == "none", -len(g)))
 
 
+def one_blas_thread():
+    """A context in which numpy's BLAS runs one thread. The filter's matrices (pose, offset and up to ~150
+    building states) are too small to gain from threads, and with the variants in parallel processes the
+    threads only oversubscribe the cores (one drive, building memory 200: 14 scans/s against 20); one thread
+    also gives the same arithmetic on every machine, whatever its core count."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _localize_worker(params_path: str, sequence: str, names: list[str]) -> None:
     setup_logging()
-    _localize_group(load_params(params_path), sequence, names)
+    with one_blas_thread():
+        _localize_group(load_params(params_path), sequence, names)
 
 
 def _localize_group(cfg, sequence: str, names: list[str], inputs: dict | None = None) -> None:

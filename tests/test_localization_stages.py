@@ -279,3 +279,20 @@ def test_all_variants_in_two_processes_match_one_by_one(project):
     for v in variants:
         for f in (f"{SEQ}.txt", f"{SEQ}.tum", f"{SEQ}/log.csv"):
             assert (root / "loc_two" / v / f).read_bytes() == (root / "loc_one" / v / f).read_bytes(), (v, f)
+
+
+def test_localization_runs_numpy_on_one_blas_thread():
+    """The filter's small matrices run on one BLAS thread in every localize_osm process (threads would only
+    oversubscribe the cores beside the parallel variants), and the limit ends with the stage."""
+    from threadpoolctl import threadpool_info
+
+    from stages.localize_osm import one_blas_thread
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    assert before  # numpy's BLAS is visible to threadpoolctl
+    with one_blas_thread():
+        assert blas_threads() == [1] * len(before)
+    assert blas_threads() == before
