@@ -110,6 +110,7 @@ def one_blas_thread():
     building states) are too small to gain from threads, and with the variants in parallel processes the
     threads only oversubscribe the cores (one drive, building memory 200: 14 scans/s against 20); one thread
     also gives the same arithmetic on every machine, whatever its core count."""
+    import numpy  # noqa: F401  (loads the BLAS first: a fresh worker process has none for the limit to find)
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1, user_api="blas")

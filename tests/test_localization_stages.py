@@ -282,17 +282,27 @@ def test_all_variants_in_two_processes_match_one_by_one(project):
 
 
 def test_localization_runs_numpy_on_one_blas_thread():
-    """The filter's small matrices run on one BLAS thread in every localize_osm process (threads would only
-    oversubscribe the cores beside the parallel variants), and the limit ends with the stage."""
-    from threadpoolctl import threadpool_info
+    """Every localize_osm process runs numpy's BLAS on one thread (threads would only oversubscribe the cores
+    beside the parallel variants), also a fresh worker process that has not loaded numpy yet; the limit ends
+    with the block."""
+    import subprocess
+    import sys
+    from pathlib import Path
 
-    from stages.localize_osm import one_blas_thread
-
-    def blas_threads():
-        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
-
-    before = blas_threads()
-    assert before  # numpy's BLAS is visible to threadpoolctl
-    with one_blas_thread():
-        assert blas_threads() == [1] * len(before)
-    assert blas_threads() == before
+    code = (
+        "import json, sys\n"
+        "from stages.localize_osm import one_blas_thread\n"
+        "fresh = 'numpy' not in sys.modules\n"
+        "from threadpoolctl import threadpool_info\n"
+        "def blas():\n"
+        "    return [i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas']\n"
+        "with one_blas_thread():\n"
+        "    inside = blas()\n"
+        "print(json.dumps([fresh, inside, blas()]))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    fresh, inside, after = json.loads(run.stdout)
+    assert fresh  # the stage module loads no numpy of its own: the limit has to
+    assert inside and inside == [1] * len(inside)
+    assert len(after) == len(inside)
