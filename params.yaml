@@ -611,8 +611,13 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
                              # at measurement sigma 2.4, 0/1/2/4: data.val 0.530/0.507/0.519/0.590 m, purpose-made
                              # 0.670/0.624/0.626/- m; at 1.2, 0.5/1/2: data.val 0.524/0.494/0.505 (docs/localization.md)
-    building_memory_scans: 20  # a building state is marginalised out 20 scans (5 s) after its last registration
+    building_memory_scans: 200 # a building state is marginalised out 200 scans (50 s) after its last registration.
+                             # Chosen on validation drives only (--score plain, 4 map variants; stop 32 in
+                             # docs/localization.md) 20/60/200/400: data.val (8 maps) 0.497/0.489/0.472/0.472 m,
+                             # purpose-made (4 maps) 0.608/0.608/0.602/0.595 m; at 200 with reach_m 0.5 (below) 0.462 /
+                             # 0.598, the pooled best. ~50-60 building states per scan on a 1250 m drive
     building_moves_walls: false  # register against each building state's walls moved back by its estimated shift
+                             # (stop 32): data.val 0.497 against 0.497 m, purpose-made 0.616 against 0.608: off
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
@@ -638,9 +643,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
-    reach_m: 1.0             # a tracked wall seen from its own side stays a candidate 1 m beyond max_distance_m (tuned)
+    reach_m: 0.5             # a tracked wall seen from its own side stays a candidate 0.5 m beyond max_distance_m.
+                             # Stop 32 (building memory 60, --score plain, 8 maps) reach 1/0.5: data.val 0.489/0.482 m;
+                             # at memory 200 data.val 0.472/0.462, purpose-made 0.602/0.598 m. continuity.memory_scans
+                             # 8/20 and up_weight 1/2 at reach 0.5: 0.482/0.482 and 0.482/0.484 m on data.val
                              # (stop 30, with the offset state, --score plain: 0/1/2 data.val 0.511/0.530/0.548,
-                             # purpose-made 0.675/0.670/0.678, pooled 1:2 0.620/0.623/0.634: a tie, 1 stays)
+                             # purpose-made 0.675/0.670/0.678, pooled 1:2 0.620/0.623/0.634: a tie, 1 stayed)
 
 evaluate_localization:       # position error of every localization variant over data.test (Table 5)
   baseline: hong             # improvement measured against this variant

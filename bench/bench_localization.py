@@ -5,6 +5,7 @@ Synthetic motion-distorted 400 x 3360 scans (0.0438 m bins) of a random city who
 the map; the settings of params.yaml ``localization``, continuity on. Prints scans/s by wall
 clock and by CPU time (the per-core figure on a shared machine) and per-part times.
 Target (issue 11): >= 20 scans/s per core, aim 40. Run: python bench/bench_localization.py [--profile]
+Also prints the filter's building states per scan (the test drives hold 44-49 on average, at most 80).
 """
 
 from __future__ import annotations
@@ -80,7 +81,9 @@ def main(n_scans: int = 80, profile: bool = False) -> None:
     err = np.linalg.norm(T[:, :2, 3] - poses[:, :2], axis=1)
     print(f"{n_scans} scans: {n_scans / wall:.1f} scans/s wall, {n_scans / cpu:.1f} scans/s per core (CPU time); "
           f"features {1e3 * spent['features'] / n_scans:.1f} ms/scan, rest {1e3 * (cpu - spent['features']) / n_scans:.1f} "
-          f"ms/scan; registered {sum(r.registered for r in logs)}/{n_scans}, mean error {err.mean():.3f} m")
+          f"ms/scan; registered {sum(r.registered for r in logs)}/{n_scans}, mean error {err.mean():.3f} m; "
+          f"building states {np.mean([r.building_states for r in logs]):.1f} per scan, at most "
+          f"{max(r.building_states for r in logs)}")
 
 
 if __name__ == "__main__":
