@@ -647,6 +647,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # Stop 32 (building memory 60, --score plain, 8 maps) reach 1/0.5: data.val 0.489/0.482 m;
                              # at memory 200 data.val 0.472/0.462, purpose-made 0.602/0.598 m. continuity.memory_scans
                              # 8/20 and up_weight 1/2 at reach 0.5: 0.482/0.482 and 0.482/0.484 m on data.val
+                             # At memory 200 reach 0/0.25/0.5: data.val 0.455/0.458/0.462, purpose-made 0.603/-/0.598;
+                             # pooled 1:2 0 and 0.5 tie (0.554/0.553), so 0.5 (at 0 the weighting changes no association)
                              # (stop 30, with the offset state, --score plain: 0/1/2 data.val 0.511/0.530/0.548,
                              # purpose-made 0.675/0.670/0.678, pooled 1:2 0.620/0.623/0.634: a tie, 1 stayed)
 
