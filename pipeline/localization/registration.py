@@ -113,14 +113,28 @@ class RegistrationResult:
 UNOBSERVED = 1e6
 
 
-def _observable_inverse(H: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
-    """Inverse of ``H`` restricted to its observable directions, judged in ``scale``-normalised coordinates
-    (metres, and radians times the rms lever arm) so the eigen ratio is unit-free; zero elsewhere."""
+def _observable_eig(H: np.ndarray, min_ratio: float, scale: np.ndarray):
+    """Eigen-decomposition of ``H`` in ``scale``-normalised coordinates (metres, and radians times the rms lever
+    arm, so the eigen ratio is unit-free): (eigenvalues, eigenvectors, which directions are observable)."""
     S = np.diag(scale)
     w, V = np.linalg.eigh(S @ H @ S)
-    keep = w > min_ratio * max(w.max(), 1e-12)
-    inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
-    return S @ (V * inv) @ V.T @ S
+    return w, V, w > min_ratio * max(w.max(), 1e-12)
+
+
+def _from_eig(V: np.ndarray, d: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """The matrix with eigenvectors ``V`` and eigenvalues ``d`` in normalised coordinates, back in ``scale``'s units."""
+    S = np.diag(scale)
+    return S @ (V * d) @ V.T @ S
+
+
+def _pseudo_inverse(w: np.ndarray, V: np.ndarray, keep: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Inverse on the observable directions of a decomposition by :func:`_observable_eig`; zero elsewhere."""
+    return _from_eig(V, np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0), scale)
+
+
+def _observable_inverse(H: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
+    """Inverse of ``H`` restricted to its observable directions (:func:`_observable_eig`); zero elsewhere."""
+    return _pseudo_inverse(*_observable_eig(H, min_ratio, scale), scale)
 
 
 def _solve(H: np.ndarray, g: np.ndarray, min_ratio: float, scale: np.ndarray) -> np.ndarray:
@@ -200,14 +214,12 @@ def register(
     wn = walls.normal[a.wall]
     r = np.sum((q - walls.p0[a.wall]) * wn, axis=1)
     w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
-    Hp = _observable_inverse(H, cfg.min_eigen_ratio, scale)
+    # one decomposition of the final Hessian gives the sensitivities' inverse and the covariance: point noise
+    # through the Hessian of the weighted problem, unobservable directions huge
+    ev, V, keep = _observable_eig(H, cfg.min_eigen_ratio, scale)
+    Hp = _pseudo_inverse(ev, V, keep, scale)
     ids, sens = building_sensitivity(walls.building[a.wall], _jacobian(p, centre, wn, delta), wn, w, Hp)
-    # covariance: point noise through the Hessian of the weighted problem, unobservable directions huge
-    Hn = np.diag(scale) @ H @ np.diag(scale)
-    ev, V = np.linalg.eigh(Hn)
-    keep = ev > cfg.min_eigen_ratio * max(ev.max(), 1e-12)
-    var = np.where(keep, cfg.point_sigma_m**2 / np.where(keep, ev, 1.0), UNOBSERVED)
-    cov = np.diag(scale) @ (V * var) @ V.T @ np.diag(scale)
+    cov = _from_eig(V, np.where(keep, cfg.point_sigma_m**2 / np.where(keep, ev, 1.0), UNOBSERVED), scale)
     return RegistrationResult(
         True,
         delta=delta,
