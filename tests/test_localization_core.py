@@ -14,7 +14,7 @@ from pipeline.config.localization import (
 )
 from pipeline.localization.continuity import ContinuityTracker, point_sides
 from pipeline.localization.ekf import PoseEkf
-from pipeline.localization.features import ScanStack, peak_points, surface_points
+from pipeline.localization.features import ScanStack, peak_points, surface_points, window_max
 from pipeline.localization.registration import candidate_pairs, register
 from tests.localization_helpers import box, sample_points, street, walls_from_rings
 
@@ -43,6 +43,15 @@ def test_peaks_keep_the_strongest_per_beam():
     pts, val = peak_points(power, np.array([0.0, 1.0]), 0.05, cfg)  # all within 100 m
     assert len(pts) == 10
     assert val.min() >= power.max() - 4
+
+
+@pytest.mark.parametrize("shape,k", [((3, 1), 1), ((4, 5), 3), ((6, 16), 8), ((6, 17), 8), ((5, 400), 91), ((2, 9), 0)])
+def test_window_max_matches_scipys_maximum_filter(shape, k):
+    from scipy.ndimage import maximum_filter1d
+
+    a = np.random.default_rng(k).integers(0, 256, shape, dtype=np.uint8)
+    ref = maximum_filter1d(a, size=2 * k + 1, axis=1, mode="constant", cval=0)
+    assert np.array_equal(window_max(a, k), ref)
 
 
 def test_surface_points_normals_face_the_sensor():

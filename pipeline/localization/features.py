@@ -16,6 +16,28 @@ import numpy as np
 from pipeline.config.localization import PeakFeatureParams, SurfaceParams
 
 
+def window_max(a: np.ndarray, k: int) -> np.ndarray:
+    """[A, R] the maximum of each row of ``a`` over bins ``i - k .. i + k``, the window cut at the row's ends
+    (``scipy.ndimage.maximum_filter1d(a, 2 k + 1, axis=1)`` for values >= 0 with ``mode="constant", cval=0``).
+
+    By doubling: ``m`` holds the maximum over ``w`` bins from each bin on; the window's ``2 k + 1`` bins are
+    covered by two such runs that overlap. About log2(2 k + 1) ``np.maximum`` passes, where scipy's
+    filter took 60 % of the peak detection's time on a 400 x 2285 scan (bench/bench_localization.py).
+    """
+    if k < 1:
+        return a.copy()
+    L = 2 * k + 1
+    A, R = a.shape
+    m = np.zeros((A, R + 2 * k), a.dtype)  # zero padding: k bins before the row, k after
+    m[:, k:k + R] = a
+    w = 1
+    while 2 * w <= L:
+        m[:, :-w] = np.maximum(m[:, :-w], m[:, w:])  # now the maximum over 2 w bins from each bin on
+        w *= 2
+    # bin i's window starts at padded index i and ends at i + 2k: runs from i and from i + L - w
+    return np.maximum(m[:, :R], m[:, L - w:L - w + R])
+
+
 def peak_points(
     power: np.ndarray, azimuth_rad: np.ndarray, resolution_m: float, cfg: PeakFeatureParams, flip: float = -1.0
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -27,7 +49,6 @@ def peak_points(
     beam's mean + std_factor * std and ``min_intensity``, between ``min_range_m`` and
     ``max_range_m``; at most ``max_per_beam`` (the strongest) per beam. Vectorised over beams.
     """
-    from scipy.ndimage import maximum_filter1d
     from scipy.signal import peak_prominences
 
     A, R = power.shape
@@ -42,7 +63,7 @@ def peak_points(
     cand = np.zeros(p.shape, bool)
     cand[:, 1:-1] = (p[:, 1:-1] > p[:, :-2]) & (p[:, 1:-1] >= p[:, 2:])
     cand &= pf > thr[:, None]
-    cand &= p >= maximum_filter1d(p, size=2 * k + 1, axis=1, mode="constant", cval=0)
+    cand &= p >= window_max(p, k)
     row, col = np.nonzero(cand)
     if len(row):
         import warnings
