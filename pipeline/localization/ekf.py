@@ -107,12 +107,14 @@ class PoseEkf:
         f = max(dt_s, 0.0) / self.cfg.q_period_s
         Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * f
         self.s[:3] = se2.compose(self.s[:3], u)
-        n = len(self.s)
-        Fn, Qn = np.eye(n), np.zeros((n, n))
-        Fn[:3, :3] = F
-        Qn[:3, :3] = G @ Q @ G.T
-        Qn[3:self.base, 3:self.base] = np.eye(self.base - 3) * self.cfg.q_offset_m2 * f  # the offset's walk
-        self.P = Fn @ self.P @ Fn.T + Qn
+        # P <- Fn P Fn^T + Qn with Fn the identity but for the pose block F: only the pose's rows and columns
+        # change, O(n) instead of the O(n^3) of the full product (the building states make n ~100-200)
+        P = self.P
+        P[:3, 3:] = F @ P[:3, 3:]
+        P[3:, :3] = P[:3, 3:].T
+        P[:3, :3] = F @ P[:3, :3] @ F.T + G @ Q @ G.T
+        k = np.arange(3, self.base)
+        P[k, k] += self.cfg.q_offset_m2 * f  # the offset's walk
 
     def _measurement(self, buildings, sensitivity) -> np.ndarray:
         """[3, n] measurement Jacobian: the map pose, plus each building state's sensitivity."""
@@ -138,10 +140,15 @@ class PoseEkf:
         applied correction of the state (pose, offset, then building shifts)."""
         H = self._measurement(buildings, sensitivity)
         y = self.innovation(z, H=H)
-        K = self.P @ H.T @ np.linalg.inv(H @ self.P @ H.T + R)
-        I_K = np.eye(len(self.s)) - K @ H
+        PHt = self.P @ H.T  # [n, 3]
+        S = H @ PHt + R
+        K = PHt @ np.linalg.inv(S)
         ds = K @ y
         self.s = self.s + ds
         self.s[2] = se2.wrap(self.s[2])
-        self.P = I_K @ self.P @ I_K.T + K @ R @ K.T  # Joseph form, stays symmetric positive
+        # Joseph form (I - KH) P (I - KH)^T + K R K^T, expanded so that every product has a side of 3:
+        # P - K (HP) - (HP)^T K^T + K S K^T, O(n^2) where the product of n x n matrices was O(n^3)
+        KHP = K @ PHt.T
+        P = self.P - KHP - KHP.T + K @ S @ K.T
+        self.P = 0.5 * (P + P.T)
         return ds
