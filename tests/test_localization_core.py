@@ -316,6 +316,35 @@ def test_building_states_count_a_misplaced_building_once_not_every_scan():
     assert held[1] < 0.45 * white[1] and held[1] - held[0] < 0.5 * (white[1] - white[0])
 
 
+def test_ekf_structured_predict_and_update_equal_the_full_matrix_products():
+    # the filter skips the n x n products (O(n^2) in the state size); the textbook forms must agree
+    from pipeline.odometry import se2
+
+    cfg = FilterParams(building_sigma_m=1.5, offset_init_sigma_m=3.0, q_offset_m2=1e-3)
+    f = PoseEkf(np.array([3.0, -2.0, 0.4]), cfg)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        u, dt = rng.normal(size=3) * [2.0, 0.2, 0.05], 0.25
+        th, P, n = f.s[2], f.P.copy(), len(f.s)
+        F = np.eye(n)
+        F[0, 2], F[1, 2] = -np.sin(th) * u[0] - np.cos(th) * u[1], np.cos(th) * u[0] - np.sin(th) * u[1]
+        G = np.eye(n)[:, :3]
+        G[:2, :2] = se2.rot(th)
+        Q = G @ np.diag([cfg.q_longitudinal_m2, cfg.q_lateral_m2, cfg.q_yaw_rad2]) @ G.T * dt / cfg.q_period_s
+        Q[3:5, 3:5] += np.eye(2) * cfg.q_offset_m2 * dt / cfg.q_period_s
+        f.predict(u, dt)
+        assert np.allclose(f.P, F @ P @ F.T + Q, rtol=0, atol=1e-12)
+        ids = rng.choice(9, 3, replace=False)
+        f.add_buildings(ids)
+        A = rng.normal(size=(3, 3, 2)) * 0.3
+        H = f._measurement(ids, A)
+        P, R = f.P.copy(), np.diag([0.5, 0.4, 0.01])
+        K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
+        I_K = np.eye(len(f.s)) - K @ H
+        f.update(f.map_pose + rng.normal(size=3) * [0.5, 0.5, 0.02], R, ids, A)
+        assert np.allclose(f.P, I_K @ P @ I_K.T + K @ R @ K.T, rtol=0, atol=1e-12)
+
+
 def test_ekf_building_states_enter_and_leave():
     cfg = FilterParams(building_sigma_m=2.0)
     f = PoseEkf(np.zeros(3), cfg)
