@@ -77,6 +77,7 @@ GRID = {
     "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state
     "filter.building_sigma_m": [0.0, 1.0, 2.0],  # per-building outline shifts as filter states (0: none)
     "filter.building_memory_scans": [8, 20, 60],
+    "filter.building_store": [False, True],  # a marginalised building's shift comes back when the drive does
     "filter.building_moves_walls": [False, True],  # associate against where the building states put the walls
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
@@ -86,7 +87,7 @@ BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m"
           "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
           "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
           "filter.q_offset_m2": (1e-7, 1.0), "filter.sigma_lateral_m": (0.05, 10.0),
-          "filter.building_sigma_m": (0.0, 20.0), "filter.building_memory_scans": (1, 400)}
+          "filter.building_sigma_m": (0.0, 20.0), "filter.building_memory_scans": (1, 4000)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 
 

@@ -195,6 +195,9 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
         n = [r.building_states for r in logs]
         log.info("%s %s: buildings' own shifts as filter states: %.1f per scan on average, at most %d", sequence,
                  variant, sum(n) / len(n), max(n))
+        if p.filter.building_store:
+            log.info("%s %s: buildings given back their stored shift: %d times", sequence, variant,
+                     sum(r.buildings_restored for r in logs))
 
     out = Path(p.out_dir) / variant
     aux = out / sequence

@@ -307,6 +307,35 @@ def _stand_before_a_misplaced_building(building_sigma_m: float, scans: int, move
     return abs(x[1])
 
 
+def _leave_and_return(store: bool) -> tuple[float, float, int, float]:
+    """Stand 30 scans before the misplaced building, then 12 scans without features (the building states leave the
+    filter after 8), then one scan with features again: (the misplaced building's north shift as it left, and at
+    the return scan, the buildings given back, the lateral pose error at the return)."""
+    from pipeline.config.localization import LocalizationParams
+
+    got: list = []
+    _stand_before_a_misplaced_building(1.5, 30, loc_out=got)
+    loc, bad = got
+    loc.cfg = LocalizationParams.model_validate(
+        {**loc.cfg.model_dump(), "filter": {**loc.cfg.filter.model_dump(), "building_store": store}})
+    left = float(loc.ekf.building_shift(bad)[1])
+    truth, rng = np.array([100.0, 0.0, 0.0]), np.random.default_rng(6)
+    for i in range(30, 42):
+        _, row = loc.step(250_000 * i, truth, None)
+    assert row.building_states == 0
+    _, row = loc.step(250_000 * 42, truth, sample_points(walls_from_rings(street(length=200.0)), truth, rng, spacing=1.0))
+    assert row.registered
+    return left, float(loc.ekf.building_shift(bad)[1]), row.buildings_restored, abs(loc.ekf.x[1])
+
+
+def test_stored_building_shifts_come_back_when_the_drive_does():
+    left, back, restored, err = _leave_and_return(store=True)
+    assert left > 0.1 and restored > 0 and back > 0.8 * left  # the building returns with what was learnt
+    left0, back0, restored0, err0 = _leave_and_return(store=False)
+    assert left0 == left and restored0 == 0 and back0 < 0.3 * left  # without the store it starts again from zero
+    assert err < err0  # and the misplaced building pulls the pose less
+
+
 def test_building_states_count_a_misplaced_building_once_not_every_scan():
     # white measurement noise: every scan of the same misplaced building is new evidence, the pose creeps north
     white = [_stand_before_a_misplaced_building(0.0, n) for n in (1, 40)]

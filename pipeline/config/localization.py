@@ -81,6 +81,9 @@ class FilterParams(Section):
         "in use (our addition); 0: no building states")
     building_memory_scans: int = Field(
         20, ge=1, description="a building state is marginalised out this many scans after a registration last used it")
+    building_store: bool = Field(
+        False, description="keep a marginalised building's learnt shift (mean and marginal covariance) and give it "
+        "back as the prior when a registration uses the building again, instead of zero and building_sigma_m")
     building_moves_walls: bool = Field(
         False, description="associate and register against each building state's walls moved by its estimated "
         "shift (where the filter believes the building is), not the map's outline")

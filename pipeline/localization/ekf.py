@@ -18,7 +18,10 @@ stays in the state. A registration then measures ``x + b + sum_k A_k d_k``, with
 registration's sensitivity to that building's outline (``registration.building_sensitivity``). A map's error
 is a property of each building, the same in every scan that sees it: as states, a building seen in twenty
 scans can move the pose by one building's worth of evidence, not twenty. A building unused for
-``building_memory_scans`` scans is marginalised out (its rows and columns dropped).
+``building_memory_scans`` scans is marginalised out (its rows and columns dropped); with
+``building_store`` its marginal is kept and comes back as the building's prior when a registration uses it
+again (the correlations with the pose are lost, so the returning building counts a little more than it should;
+memory in the state without that loss grows the state with every building the drive passes).
 """
 
 from __future__ import annotations
@@ -45,8 +48,9 @@ class PoseEkf:
         self.buildings: list[int] = []
         self.slot: dict[int, int] = {}  # building id -> index of its first state
 
-    def add_buildings(self, ids) -> None:
-        """Give each building of ``ids`` not yet in the state a zero shift with prior ``building_sigma_m``."""
+    def add_buildings(self, ids, priors: dict | None = None) -> None:
+        """Give each building of ``ids`` not yet in the state a zero shift with prior ``building_sigma_m``, or
+        the (mean [2], covariance [2, 2]) that ``priors`` holds for it (a shift learnt before, see ``marginal``)."""
         new = list(dict.fromkeys(int(b) for b in ids if int(b) not in self.slot))
         if not new:
             return
@@ -55,6 +59,11 @@ class PoseEkf:
         P = np.zeros((n + k, n + k))
         P[:n, :n] = self.P
         P[n:, n:] = np.eye(k) * self.cfg.building_sigma_m**2
+        for i, b in enumerate(new):
+            if priors and b in priors:
+                j = n + 2 * i
+                mean, cov = priors[b]
+                self.s[j:j + 2], P[j:j + 2, j:j + 2] = mean, cov
         self.P = P
         self.buildings += new
         self._reindex()
@@ -73,6 +82,12 @@ class PoseEkf:
 
     def _reindex(self) -> None:
         self.slot = {b: self.base + 2 * i for i, b in enumerate(self.buildings)}
+
+    def marginal(self, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """(mean [2], covariance [2, 2]) of building ``b``'s shift in the state: its marginal, which
+        ``drop_buildings`` keeps of it; its correlations with the pose and the other states are lost there."""
+        k = self.slot[int(b)]
+        return self.s[k:k + 2].copy(), self.P[k:k + 2, k:k + 2].copy()
 
     def building_shift(self, b: int) -> np.ndarray:
         """The estimated shift of building ``b``'s outline beyond the map offset (zero when not a state)."""

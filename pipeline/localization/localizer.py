@@ -81,6 +81,7 @@ class ScanLog:
     offset_x_m: float = 0.0
     offset_y_m: float = 0.0
     building_states: int = 0
+    buildings_restored: int = 0  # buildings that came back into the state with their stored shift (building_store)
 
 
 class OsmLocalizer:
@@ -92,6 +93,7 @@ class OsmLocalizer:
         self._prev: tuple[int, np.ndarray] | None = None
         self._scan = 0
         self._seen: dict[int, int] = {}  # building id -> last scan a registration used it (building states)
+        self._store: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # building id -> learnt shift (building_store)
         self._walls_of: dict[int, np.ndarray] | None = None  # building id -> its wall indices (building_moves_walls)
 
     def step(self, t_us: int, pose_odom: np.ndarray, points: np.ndarray | None) -> tuple[np.ndarray, ScanLog]:
@@ -119,6 +121,8 @@ class OsmLocalizer:
         """Marginalise the building states no registration used for ``building_memory_scans`` scans."""
         old = [b for b, k in self._seen.items() if self._scan - k >= self.cfg.filter.building_memory_scans]
         if old:
+            if self.cfg.filter.building_store:
+                self._store.update((b, self.ekf.marginal(b)) for b in old)
             self.ekf.drop_buildings(old)
             for b in old:
                 del self._seen[b]
@@ -175,13 +179,22 @@ class OsmLocalizer:
                         if int(b) in shifts:
                             z = z + A @ shifts[int(b)]
                 y = self.ekf.innovation(z, *bld)  # d, less the shifts of buildings already in the state
+                back = {}  # buildings returning to the state with their stored shift: the gate sees it too
+                if f.building_sigma_m > 0 and self._store:
+                    for b, A in zip(res.buildings, res.sensitivity, strict=True):
+                        if int(b) in self._store and int(b) not in self.ekf.slot:
+                            back[int(b)] = self._store[int(b)]
+                            y = y - A @ back[int(b)][0]
                 if np.hypot(y[0], y[1]) > f.gate_m or abs(y[2]) > f.gate_rad:
                     log.rejected, log.reason = True, "gated: disagrees with the prediction"
                     log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in y)
                 else:
                     Rm = res.cov + np.diag([f.sigma_lateral_m**2, f.sigma_lateral_m**2, f.sigma_yaw_rad**2])
                     if f.building_sigma_m > 0:
-                        self.ekf.add_buildings(res.buildings)
+                        for b in back:
+                            del self._store[b]
+                        log.buildings_restored = len(back)
+                        self.ekf.add_buildings(res.buildings, back)
                         self._seen.update((int(b), self._scan) for b in res.buildings)
                     applied = self.ekf.update(z, Rm, *bld)
                     log.registered, log.odometry_only = True, False
