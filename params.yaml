@@ -611,11 +611,18 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
                              # at measurement sigma 2.4, 0/1/2/4: data.val 0.530/0.507/0.519/0.590 m, purpose-made
                              # 0.670/0.624/0.626/- m; at 1.2, 0.5/1/2: data.val 0.524/0.494/0.505 (docs/localization.md)
-    building_memory_scans: 200 # a building state is marginalised out 200 scans (50 s) after its last registration.
-                             # Chosen on validation drives only (--score plain, 4 map variants; stop 32 in
+    building_memory_scans: 2000 # a building state is marginalised out 2000 scans (500 s) after its last registration.
+                             # Chosen on validation drives only (--score plain, 4 map variants; stops 32, 33 in
                              # docs/localization.md) 20/60/200/400: data.val (8 maps) 0.497/0.489/0.472/0.472 m,
-                             # purpose-made (4 maps) 0.608/0.608/0.602/0.595 m; at 200 with reach_m 0.5 (below) 0.462 /
-                             # 0.598, the pooled best. ~50-60 building states per scan on a 1250 m drive
+                             # purpose-made (4 maps) 0.608/0.608/0.602/0.595 m (reach 1); at reach 0.5, 200/2000:
+                             # data.val 0.462/0.462, purpose-made 0.598/0.590 (a drive that returns to its buildings
+                             # after 50 s gains; a building never used again changes nothing while it stays). A 1250 m
+                             # drive then holds ~80 building states per scan, at most ~140 (the EKF is O(n^2) in them)
+    building_store: true     # keep a marginalised building's learnt shift (mean, marginal covariance) and give it back
+                             # as its prior when the drive returns to it: the state stays bounded on long drives. At
+                             # memory 200, false/true: data.val 0.462/0.462 (no building returns), purpose-made
+                             # 0.598/0.591 m, most of memory 2000's gain (stop 33). At 2000 nothing is stored on these
+                             # drives
     building_moves_walls: false  # register against each building state's walls moved back by its estimated shift
                              # (stop 32): data.val 0.497 against 0.497 m, purpose-made 0.616 against 0.608: off
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
