@@ -5,7 +5,7 @@ Synthetic motion-distorted 400 x 3360 scans (0.0438 m bins) of a random city who
 the map; the settings of params.yaml ``localization``, continuity on. Prints scans/s by wall
 clock and by CPU time (the per-core figure on a shared machine) and per-part times.
 Target (issue 11): >= 20 scans/s per core, aim 40. Run: python bench/bench_localization.py [--profile]
-Also prints the filter's building states per scan (the test drives hold 44-49 on average, at most 80).
+Also prints the filter's building states per scan (the test drives hold 56-68 on average, at most 124).
 """
 
 from __future__ import annotations
