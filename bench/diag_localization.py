@@ -33,10 +33,20 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from tune_localization import drive_scan_errors, inputs_of, make_inputs, map_draw, variants_of, with_raw_dir  # noqa: E402
+from tune_localization import (  # noqa: E402
+    drive_scan_errors,
+    inputs_of,
+    inputs_params,
+    make_inputs,
+    map_draw,
+    variants_of,
+    with_raw_dir,
+)
 from tuning import quiet_stages, val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
+
+INPUT_FREE = ("localization", "build_map", "evaluate_localization")  # params sections the kept inputs do not use
 
 
 def _set(r: dict, text: str) -> None:
@@ -125,12 +135,17 @@ def main(argv: list[str] | None = None) -> None:
         Path(d).mkdir(parents=True, exist_ok=True)
         tag = "_".join(odometries) + ("" if segment else "_peaks")  # peaks only: no segment_radar
         cached = Path(d) / tag / f"inputs_{seq}.yaml"
-        if cached.exists():
-            q = yaml.safe_load(cached.read_text())
+        # the kept inputs are reused while the settings that made them are unchanged; the localization's own
+        # settings always come from --params (a kept file once carried its whole params, and later runs
+        # silently localized with the settings of the day the inputs were made)
+        made_by = {k: v for k, v in base.items() if k not in INPUT_FREE} | {"raw_dir": str(args.raw_dir),
+                                                                          "model_dir": str(args.model_dir)}
+        if cached.exists() and yaml.safe_load(cached.read_text()) == made_by:
+            q = inputs_params(base, p, str(cached.parent))
         else:
             cached.parent.mkdir(parents=True, exist_ok=True)
             q = make_inputs(base, p, [seq], str(cached.parent), odometries, args.model_dir if segment else None)
-            cached.write_text(yaml.safe_dump(q))
+            cached.write_text(yaml.safe_dump(made_by))
         r = yaml.safe_load(yaml.safe_dump(q))
         for s in args.set:
             _set(r, s)

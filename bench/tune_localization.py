@@ -197,6 +197,16 @@ def map_draw(path: Path, world, p, k: int, cfg=None) -> Path:
     return write_osm(path, world, draw_seed(p, k), cfg or p.simulate.osm)
 
 
+def inputs_params(base: dict, p, d: str) -> dict:
+    """The params dict ``base`` pointing at the inputs that :func:`make_inputs` writes into folder ``d``."""
+    q = yaml.safe_load(yaml.safe_dump(base))
+    q["data"].update(raw_dir=str(Path(p.data.raw_dir).resolve()), work_dir=f"{d}/work")
+    q["odometry"]["out_dir"] = f"{d}/odometry"
+    q["build_map"]["out_dir"] = f"{d}/map"
+    q["localization"]["odometry_dir"] = f"{d}/odometry"
+    return q
+
+
 def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], model_dir: Path | None) -> dict:
     """Run ``segment_radar`` (not with ``model_dir`` None: see :func:`inputs_of`) and ``run_odometry``
     (``odometries``) on ``seqs`` into the temporary folder ``d`` (the inputs every localization run shares,
@@ -204,11 +214,7 @@ def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], m
     from stages.run_odometry import main as run_odometry
     from stages.segment_radar import main as segment_radar
 
-    q = yaml.safe_load(yaml.safe_dump(base))
-    q["data"].update(raw_dir=str(Path(p.data.raw_dir).resolve()), work_dir=f"{d}/work")
-    q["odometry"]["out_dir"] = f"{d}/odometry"
-    q["build_map"]["out_dir"] = f"{d}/map"
-    q["localization"]["odometry_dir"] = f"{d}/odometry"
+    q = inputs_params(base, p, d)
     pfile = Path(d) / "params_inputs.yaml"
     pfile.write_text(yaml.safe_dump(q))
     for s in seqs:
