@@ -571,7 +571,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # data.val 0.706/0.635/0.607/0.590/0.588; flat below 1e-3, so 1e-3. CFEAR-3's own
                              # longitudinal error grows ~0.01 m^2 per 1.25 s: registrations on a map of misplaced outlines
                              # pull along the street more than the odometry drifts (docs/localization.md, stop 28). For
-                             # a worse odometry raise it to its own drift (bench/odometry_noise.py measures it)
+                             # a worse odometry raise it to its own drift (bench/odometry_noise.py measures it).
+                             # Stop 33 (building states, --score plain, data.val 8 maps) 3e-4/1e-3/3e-3/1e-2:
+                             # 0.461/0.462/0.465/0.478 m: still flat below 1e-3
     q_lateral_m2: 0.01       # lateral (Radar-OSM: 0.17 m^2; CFEAR-3 drifts 0.005-0.03). Without the offset state below
                              # 0.01-0.3 were alike; with it, chosen on validation drives (--score plain, 8 maps):
                              # 1e-4/0.01/0.04/0.17: data.val 0.588/0.589/0.614/0.646 m, purpose-made drives
