@@ -188,14 +188,15 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
         changed = [r.continuity_changed for r in logs]
         log.info("%s %s: continuity changed %d associations in %d of %d scans", sequence, variant, sum(changed),
                  sum(c > 0 for c in changed), len(logs))
-    if p.filter.offset_init_sigma_m > 0 and var.features != "none" and logs:
+    fp = p.filter.for_variant(var)
+    if fp.offset_init_sigma_m > 0 and var.features != "none" and logs:
         log.info("%s %s: the map's offset estimated at (%+.2f, %+.2f) m (easting, northing) at the last scan",
                  sequence, variant, logs[-1].offset_x_m, logs[-1].offset_y_m)
-    if p.filter.building_sigma_m > 0 and var.features != "none" and logs:
+    if fp.building_sigma_m > 0 and var.features != "none" and logs:
         n = [r.building_states for r in logs]
         log.info("%s %s: buildings' own shifts as filter states: %.1f per scan on average, at most %d", sequence,
                  variant, sum(n) / len(n), max(n))
-        if p.filter.building_store:
+        if fp.building_store:
             log.info("%s %s: buildings given back their stored shift: %d times", sequence, variant,
                      sum(r.buildings_restored for r in logs))
 

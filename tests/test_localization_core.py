@@ -160,6 +160,27 @@ def test_continuity_reach_keeps_a_tracked_wall_beyond_the_gate():
         assert len(a) == 0
 
 
+def test_a_variant_can_run_its_own_filter():
+    from pydantic import ValidationError
+
+    from pipeline.config.localization import LocalizationParams
+    from pipeline.localization.localizer import OsmLocalizer
+
+    p = LocalizationParams.model_validate({"filter": {"offset_init_sigma_m": 6.0, "building_sigma_m": 1.0}, "definitions": {
+        "ours": {"features": "peaks", "odometry": "cfear3"},
+        "pose_only": {"features": "peaks", "odometry": "cfear3",
+                      "filter": {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0}}}, "variants": ["ours", "pose_only"]})
+    walls = walls_from_rings(street())
+    ours, pose = (OsmLocalizer(walls, p, p.definitions[v], np.zeros(3)) for v in ("ours", "pose_only"))
+    assert len(ours.ekf.s) == 5 and len(pose.ekf.s) == 3  # the map offset is a state of one only
+    assert ours.fcfg.building_sigma_m == 1.0 and pose.fcfg.building_sigma_m == 0.0
+    assert p.filter.building_sigma_m == 1.0  # the section itself is untouched
+    for bad, says in (({"building_sigmaa_m": 0.0}, "building_sigmaa_m"), ({"gate_m": -1.0}, "gate_m")):
+        with pytest.raises(ValidationError, match=says):
+            LocalizationParams.model_validate({"definitions": {"x": {"features": "peaks", "odometry": "cfear3",
+                                                                    "filter": bad}}, "variants": ["x"]})
+
+
 def test_ekf_predict_and_update():
     cfg = FilterParams()
     f = PoseEkf(np.array([0.0, 0.0, np.pi / 2]), cfg)
@@ -311,13 +332,10 @@ def _leave_and_return(store: bool) -> tuple[float, float, int, float]:
     """Stand 30 scans before the misplaced building, then 12 scans without features (the building states leave the
     filter after 8), then one scan with features again: (the misplaced building's north shift as it left, and at
     the return scan, the buildings given back, the lateral pose error at the return)."""
-    from pipeline.config.localization import LocalizationParams
-
     got: list = []
     _stand_before_a_misplaced_building(1.5, 30, loc_out=got)
     loc, bad = got
-    loc.cfg = LocalizationParams.model_validate(
-        {**loc.cfg.model_dump(), "filter": {**loc.cfg.filter.model_dump(), "building_store": store}})
+    loc.fcfg = loc.fcfg.model_copy(update={"building_store": store})
     left = float(loc.ekf.building_shift(bad)[1])
     truth, rng = np.array([100.0, 0.0, 0.0]), np.random.default_rng(6)
     for i in range(30, 42):

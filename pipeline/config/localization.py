@@ -6,7 +6,7 @@ Defaults are Radar-OSM's published values (Hong et al. 2023, SPEC §5) where it 
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -91,6 +91,11 @@ class FilterParams(Section):
         default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
         "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")
 
+    def for_variant(self, variant: LocalizationVariant) -> FilterParams:
+        """These settings for ``variant``: its odometry's yaw noise (``for_odometry``), then its own ``filter`` values."""
+        f = self.for_odometry(variant.odometry)
+        return FilterParams.model_validate({**f.model_dump(), **variant.filter}) if variant.filter else f
+
     def for_odometry(self, odometry: str) -> FilterParams:
         """These settings for a variant that predicts with ``odometry`` (its own yaw process noise, if given)."""
         if odometry not in self.q_yaw_by_odometry_rad2:
@@ -115,13 +120,29 @@ class LocalizationVariant(Section):
     features: Literal["none", "peaks", "semantic"] = Field(description="none: dead reckoning")
     odometry: str = Field(description="odometry variant whose <seq>.txt gives the increments")
     continuity: bool = False
+    filter: dict[str, Any] = Field(
+        default_factory=dict, description="this variant's own values of `filter` keys (an ablation of the filter, "
+        "e.g. Radar-OSM's pose-only EKF: offset_init_sigma_m 0, building_sigma_m 0)")
+
+    @model_validator(mode="after")
+    def _filter_keys(self) -> LocalizationVariant:
+        unknown = sorted(set(self.filter) - set(FilterParams.model_fields))
+        if unknown:
+            raise ValueError(f"filter keys {unknown} are not localization.filter settings "
+                             f"(known: {sorted(FilterParams.model_fields)})")
+        FilterParams.model_validate(self.filter)  # each value checked as the filter section checks it
+        return self
 
 
 def _default_definitions() -> dict[str, LocalizationVariant]:
-    rows = [("odometry_only", "none", "cfear3", False), ("hong", "peaks", "cfear3", False),
-            ("hong_continuity", "peaks", "cfear3", True), ("semantic_data", "semantic", "cfear3", True),
-            ("semantic_odometry", "semantic", "only_building_imu", True)]
-    return {n: LocalizationVariant(features=f, odometry=o, continuity=c) for n, f, o, c in rows}
+    pose_only = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0}  # Radar-OSM's EKF: the pose alone
+    rows = [("odometry_only", "none", "cfear3", False, {}), ("hong", "peaks", "cfear3", False, {}),
+            ("hong_continuity", "peaks", "cfear3", True, {}), ("hong_pose_only", "peaks", "cfear3", False, pose_only),
+            ("hong_pose_only_continuity", "peaks", "cfear3", True, pose_only),
+            ("semantic_data", "semantic", "cfear3", True, {}),
+            ("semantic_odometry", "semantic", "only_building_imu", True, {}),
+            ("semantic_odometry_pose_only", "semantic", "only_building_imu", True, pose_only)]
+    return {n: LocalizationVariant(features=f, odometry=o, continuity=c, filter=dict(fo)) for n, f, o, c, fo in rows}
 
 
 class LocalizationParams(Section):

@@ -87,7 +87,8 @@ class ScanLog:
 class OsmLocalizer:
     def __init__(self, walls: WallMap, cfg: LocalizationParams, variant: LocalizationVariant, x0: np.ndarray):
         self.walls, self.cfg, self.variant = walls, cfg, variant
-        self.ekf = PoseEkf(x0, cfg.filter.for_odometry(variant.odometry))  # the odometry's own yaw noise, if set
+        self.fcfg = cfg.filter.for_variant(variant)  # the odometry's own yaw noise and the variant's own values
+        self.ekf = PoseEkf(x0, self.fcfg)
         self.stack = ScanStack(cfg.surface.stack_scans)
         self.track = ContinuityTracker(cfg.continuity, len(walls)) if variant.continuity else None
         self._prev: tuple[int, np.ndarray] | None = None
@@ -119,9 +120,9 @@ class OsmLocalizer:
 
     def _forget_buildings(self) -> None:
         """Marginalise the building states no registration used for ``building_memory_scans`` scans."""
-        old = [b for b, k in self._seen.items() if self._scan - k >= self.cfg.filter.building_memory_scans]
+        old = [b for b, k in self._seen.items() if self._scan - k >= self.fcfg.building_memory_scans]
         if old:
-            if self.cfg.filter.building_store:
+            if self.fcfg.building_store:
                 self._store.update((b, self.ekf.marginal(b)) for b in old)
             self.ekf.drop_buildings(old)
             for b in old:
@@ -131,7 +132,7 @@ class OsmLocalizer:
         """The walls to register against, and the building states' shifts: with ``filter.building_moves_walls``,
         each building state's walls moved back by its estimated shift (the shift is the map's error, map less
         world: the walls then lie where the filter believes the building stands); else the map's walls."""
-        if not (self.cfg.filter.building_moves_walls and self.ekf.buildings):
+        if not (self.fcfg.building_moves_walls and self.ekf.buildings):
             return self.walls, {}
         if self._walls_of is None:
             order = np.argsort(self.walls.building, kind="stable")
@@ -171,7 +172,7 @@ class OsmLocalizer:
             else:
                 log.observable, log.reg_rmse_m = res.observable, res.rmse_m
                 d = res.delta
-                f = cfg.filter
+                f = self.fcfg
                 z = np.array([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
                 bld = (res.buildings, res.sensitivity) if f.building_sigma_m > 0 else (None, None)
                 if shifts:  # registered against moved walls: z + sum A_b d_b is the fit to the map's own outlines

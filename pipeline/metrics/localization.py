@@ -20,8 +20,11 @@ LABELS = {
     "odometry_only": "Odometry only (CFEAR-3)",
     "hong": "Hong et al. 2023",
     "hong_continuity": "Hong + continuity",
+    "hong_pose_only": "Hong, pose-only EKF (Radar-OSM's states)",
+    "hong_pose_only_continuity": "Hong, pose-only EKF + continuity",
     "semantic_data": "Semantic data + continuity",
     "semantic_odometry": "Semantic data + odometry (ours)",
+    "semantic_odometry_pose_only": "Semantic data + odometry, pose-only EKF",
 }
 
 
