@@ -329,12 +329,21 @@ stages:
         - ${localization.out_dir}/hong_continuity/${item}.txt
         - ${localization.out_dir}/hong_continuity/${item}.tum
         - ${localization.out_dir}/hong_continuity/${item}
+        - ${localization.out_dir}/hong_pose_only/${item}.txt
+        - ${localization.out_dir}/hong_pose_only/${item}.tum
+        - ${localization.out_dir}/hong_pose_only/${item}
+        - ${localization.out_dir}/hong_pose_only_continuity/${item}.txt
+        - ${localization.out_dir}/hong_pose_only_continuity/${item}.tum
+        - ${localization.out_dir}/hong_pose_only_continuity/${item}
         - ${localization.out_dir}/semantic_data/${item}.txt
         - ${localization.out_dir}/semantic_data/${item}.tum
         - ${localization.out_dir}/semantic_data/${item}
         - ${localization.out_dir}/semantic_odometry/${item}.txt
         - ${localization.out_dir}/semantic_odometry/${item}.tum
         - ${localization.out_dir}/semantic_odometry/${item}
+        - ${localization.out_dir}/semantic_odometry_pose_only/${item}.txt
+        - ${localization.out_dir}/semantic_odometry_pose_only/${item}.tum
+        - ${localization.out_dir}/semantic_odometry_pose_only/${item}
 
   evaluate_localization:
     cmd: python -m stages.evaluate_localization

@@ -528,13 +528,24 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
   odometry_dir: data/odometry  # reads <odometry_dir>/<variant's odometry>/<seq>.txt (run_odometry)
   semantic_source: only_building  # semantic points: peaks of segment_radar's masked/<this> radar (building class)
   map_margin_m: 50.0         # the dead-reckoned trajectory must lie within the walls' bounds grown by this (else an error)
-  variants: [odometry_only, hong, hong_continuity, semantic_data, semantic_odometry]  # the DVC matrix, Table 5 rows
+  variants: [odometry_only, hong, hong_continuity, hong_pose_only, hong_pose_only_continuity, semantic_data,
+             semantic_odometry, semantic_odometry_pose_only]  # the DVC matrix: Table 5's rows, and the filter
+                             # ablation's pose-only rows (Radar-OSM's EKF, the filter the paper compared in)
   definitions:               # features: none (dead reckoning) | peaks (raw radar) | semantic (building radar)
     odometry_only: {features: none, odometry: cfear3, continuity: false}       # the floor a map must beat
     hong: {features: peaks, odometry: cfear3, continuity: false}               # Hong et al. 2023 baseline
     hong_continuity: {features: peaks, odometry: cfear3, continuity: true}     # ablation: continuity alone
+    hong_pose_only:                                                            # ablation: Radar-OSM's EKF holds the
+      {features: peaks, odometry: cfear3, continuity: false,                   # pose alone: no map-offset and no
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # building states (the noise below)
+    hong_pose_only_continuity:                                                 # ... with the continuity weighting:
+      {features: peaks, odometry: cfear3, continuity: true,                    # the paper's ablation in the filter
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # the paper improved on
     semantic_data: {features: semantic, odometry: cfear3, continuity: true}    # paper: semantic points + continuity
     semantic_odometry: {features: semantic, odometry: only_building_imu, continuity: true}  # + semantic odometry
+    semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's
+      {features: semantic, odometry: only_building_imu, continuity: true,      # pose-only EKF: against
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # hong_pose_only, the paper's claim
   peaks:                     # per-azimuth peaks; all Radar-OSM's published values (SPEC §5)
     prominence: 10.0         # scipy prominence (raw 0-255), window +-min_spacing_m
     min_spacing_m: 4.0       # no higher bin within this distance on the beam
