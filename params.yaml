@@ -588,7 +588,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     q_lateral_m2: 0.01       # lateral (Radar-OSM: 0.17 m^2; CFEAR-3 drifts 0.005-0.03). Without the offset state below
                              # 0.01-0.3 were alike; with it, chosen on validation drives (--score plain, 8 maps):
                              # 1e-4/0.01/0.04/0.17: data.val 0.588/0.589/0.614/0.646 m, purpose-made drives
-                             # 0.01/0.17 0.733/0.828 m; flat below 0.01, so 0.01
+                             # 0.01/0.17 0.733/0.828 m; flat below 0.01, so 0.01. Stop 33 (building states)
+                             # 0.003/0.01/0.03: data.val 0.460/0.462/0.475, purpose-made 0.602/0.590/- m: 0.01 stays
     q_yaw_rad2: 0.00001      # yaw: Radar-OSM's 0.017 rad^2 (7.5 deg per 1.25 s) let registrations on a map with roof
                              # traces turn the heading 4-10 deg off, and the pose then slid off the map with the odometry
                              # (bench/diag_localization.py). CFEAR-3's own yaw error grows 3-5e-6 rad^2 per 1.25 s on a
