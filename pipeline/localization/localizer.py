@@ -180,10 +180,10 @@ class OsmLocalizer:
                         if int(b) in shifts:
                             z = z + A @ shifts[int(b)]
                 y = self.ekf.innovation(z, *bld)  # d, less the shifts of buildings already in the state
-                back = {}  # buildings returning to the state with their stored shift: the gate sees it too
-                if f.building_sigma_m > 0 and self._store:
+                back = {}  # buildings returning to the state with their stored shift (a stored building is never
+                if f.building_sigma_m > 0 and self._store:  # in the state): the gate sees the shift too
                     for b, A in zip(res.buildings, res.sensitivity, strict=True):
-                        if int(b) in self._store and int(b) not in self.ekf.slot:
+                        if int(b) in self._store:
                             back[int(b)] = self._store[int(b)]
                             y = y - A @ back[int(b)][0]
                 if np.hypot(y[0], y[1]) > f.gate_m or abs(y[2]) > f.gate_rad:
