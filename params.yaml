@@ -661,6 +661,7 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.5-2 alike, up_weight 1/2/3 0.8496/0.8508/0.8534, loss_scale 3 on the purpose drives
                              # 0.7954 vs 0.8000 but 0.9737 vs 0.9369 on data.val: 5 stays (docs/localization.md)
     memory_scans: 8          # a wall stays tracked 8 scans (2 s) after its last use
+    confirm_scans: 1         # a wall becomes a track once registrations used it in this many scans (1: at once)
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)

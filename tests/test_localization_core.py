@@ -160,6 +160,33 @@ def test_continuity_reach_keeps_a_tracked_wall_beyond_the_gate():
         assert len(a) == 0
 
 
+def test_continuity_tracks_a_wall_once_confirmed():
+    from pipeline.localization.registration import Association
+
+    walls = walls_from_rings([box(0, 20, 100, 10)])
+    wall = int(np.argmin(np.abs(walls.p0[:, 1] - 15) + np.abs(walls.normal[:, 1] + 1)))
+    used = Association(np.array([0]), np.array([wall]), np.array([0.0]))
+    cfg = ContinuityParams(confirm_scans=3, memory_scans=2)
+    tr = ContinuityTracker(cfg, len(walls))
+    side = np.array([1], np.int8)
+    tr.update(used, side)
+    tr.update(used, side)
+    assert not tr.tracked()[wall]  # used in two scans: not yet a track
+    tr.update(used, side)
+    assert tr.tracked()[wall]
+    # the track lapses after memory_scans without use, and a new use starts the count again
+    for _ in range(cfg.memory_scans + 1):
+        tr.update(None, np.zeros(0, np.int8))
+    assert not tr.tracked()[wall]
+    tr.update(used, side)
+    assert not tr.tracked()[wall]
+    # uses within memory_scans of each other count on: a gap of one scan does not reset it
+    tr.update(None, np.zeros(0, np.int8))
+    tr.update(used, side)
+    tr.update(used, side)
+    assert tr.tracked()[wall]
+
+
 def test_a_variant_can_run_its_own_filter():
     from pydantic import ValidationError
 

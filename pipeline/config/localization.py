@@ -107,6 +107,9 @@ class ContinuityParams(Section):
     """The paper's continuity weighting of walls registered in earlier scans."""
 
     memory_scans: int = Field(8, ge=1, description="a wall stays tracked this many scans after it was last used")
+    confirm_scans: int = Field(
+        1, ge=1, description="a wall becomes tracked once registrations used it in this many scans, each within "
+        "memory_scans of the one before (1: at its first use)")
     up_weight: float = Field(2.0, ge=1, description="weight of a point on a tracked wall, same side")
     down_weight: float = Field(0.2, gt=0, le=1, description="weight of a point whose side contradicts the track")
     bonus_m: float = Field(0.5, ge=0, description="a tracked, same-side wall counts this much nearer in association")

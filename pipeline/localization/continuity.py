@@ -1,8 +1,10 @@
 """The paper's continuity weighting: walls registered in earlier scans, and their side, weigh more.
 
 A track is a wall that a registration used within the last ``memory_scans`` scans, with the side
-(+1 left, -1 right of the vehicle) on which its points lay. In the next association a point whose
-measured side (the sign of its y in the vehicle frame: a measurement, not the pose estimate)
+(+1 left, -1 right of the vehicle) on which its points lay, once it is confirmed: used in
+``confirm_scans`` scans, none more than ``memory_scans`` after the one before (the paper tracks the walls
+"after registering the first few frames"; a single registration's wrong pairing then makes no track).
+In the next association a point whose measured side (the sign of its y in the vehicle frame: a measurement, not the pose estimate)
 agrees with a tracked wall's side prefers that wall (``bonus_m`` nearer) and weighs ``up_weight``;
 a point that would pair with a tracked wall from the other side weighs ``down_weight`` and is
 pushed away from it by the same bonus. A tracked wall seen from its own side also stays a candidate
@@ -32,12 +34,14 @@ class ContinuityTracker:
         self.cfg = cfg
         self.side = np.zeros(n_walls, np.int8)  # 0: not tracked
         self.last = np.full(n_walls, -(10**9), np.int64)
+        self.hits = np.zeros(n_walls, np.int64)  # scans that used the wall since its track last lapsed
         self.scan = 0
         self.changed = 0
 
     def tracked(self) -> np.ndarray:
         """[W] bool: walls tracked at the current scan."""
-        return (self.side != 0) & (self.scan - self.last <= self.cfg.memory_scans)
+        return ((self.side != 0) & (self.scan - self.last <= self.cfg.memory_scans)
+                & (self.hits >= self.cfg.confirm_scans))
 
     def associate(
         self, walls: WallMap, xy: np.ndarray, normal: np.ndarray, sides: np.ndarray, reg: RegistrationParams
@@ -67,6 +71,8 @@ class ContinuityTracker:
         if a is not None and len(a):
             vote = np.bincount(a.wall, weights=sides[a.point].astype(float), minlength=len(self.side))
             used = np.unique(a.wall)
+            lapsed = self.scan - self.last[used] > self.cfg.memory_scans
+            self.hits[used] = np.where(lapsed, 0, self.hits[used]) + 1
             self.side[used] = np.where(vote[used] >= 0, 1, -1)
             self.last[used] = self.scan
         self.scan += 1
