@@ -661,7 +661,11 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.5-2 alike, up_weight 1/2/3 0.8496/0.8508/0.8534, loss_scale 3 on the purpose drives
                              # 0.7954 vs 0.8000 but 0.9737 vs 0.9369 on data.val: 5 stays (docs/localization.md)
     memory_scans: 8          # a wall stays tracked 8 scans (2 s) after its last use
-    confirm_scans: 1         # a wall becomes a track once registrations used it in this many scans (1: at once)
+    confirm_scans: 3         # a wall becomes a track once registrations used it in 3 scans, each within memory_scans
+                             # of the one before (the paper tracks walls "after registering the first few frames").
+                             # Stop 34 (--score plain, 4 map variants) 1/3/5: data.val (8 maps) 0.4624/0.4555/0.4546,
+                             # purpose-made (4 maps) 0.5971/0.5914/0.5968, pooled 1:2 0.5522/0.5461/0.5494 m: 3.
+                             # hong_continuity 1/3 there: 0.4777/0.4676 and 0.6760/0.6367 (hong 0.4717 and 0.6465)
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
