@@ -665,7 +665,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # of the one before (the paper tracks walls "after registering the first few frames").
                              # Stop 34 (--score plain, 4 map variants) 1/3/5: data.val (8 maps) 0.4624/0.4555/0.4546,
                              # purpose-made (4 maps) 0.5971/0.5914/0.5968, pooled 1:2 0.5522/0.5461/0.5494 m: 3.
-                             # hong_continuity 1/3 there: 0.4777/0.4676 and 0.6760/0.6367 (hong 0.4717 and 0.6465)
+                             # hong_continuity 1/3 there: 0.4777/0.4676 and 0.6760/0.6367 (hong 0.4717 and 0.6465).
+                             # Held out, 3 more purpose-made drives (seeds 103-105): 0.6568/0.6510/0.6530, 3 again.
+                             # At confirm 3 reach_m 0/0.5/1 pooled 1:2:3 over the six drives: 0.5993/0.5985/0.6048
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
