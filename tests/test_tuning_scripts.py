@@ -278,3 +278,12 @@ def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_o
     lines = _script("tune_localization").target_counts({"hong": [run(1.0, 1.0, 1.25), run(3.0, 2.0, 3.0)]}, dead)
     # the first run ends nearer than dead reckoning and is bounded (1.25x); the second ends further, 1.5x
     assert lines == ["hong: end below dead reckoning 1/2, bounded 1/2 (p95 2nd/1st half median 1.38x, max 1.50x)"]
+
+
+def test_every_localization_grid_key_is_a_setting_of_params_yaml():
+    """The tuner starts from params.yaml's value of each key it searches: a key in its grid that params.yaml
+    lacks fails only after the inputs are made, minutes in."""
+    mod = _script("tune_localization")
+    loc = yaml.safe_load((ROOT / "params.yaml").read_text())["localization"]
+    missing = [k for k in mod.GRID if k.split(".")[1] not in loc.get(k.split(".")[0], {})]
+    assert not missing, f"tune_localization.GRID keys not in params.yaml's localization section: {missing}"
