@@ -335,6 +335,9 @@ stages:
         - ${localization.out_dir}/hong_pose_only_continuity/${item}.txt
         - ${localization.out_dir}/hong_pose_only_continuity/${item}.tum
         - ${localization.out_dir}/hong_pose_only_continuity/${item}
+        - ${localization.out_dir}/hong_radar_osm/${item}.txt
+        - ${localization.out_dir}/hong_radar_osm/${item}.tum
+        - ${localization.out_dir}/hong_radar_osm/${item}
         - ${localization.out_dir}/semantic_data/${item}.txt
         - ${localization.out_dir}/semantic_data/${item}.tum
         - ${localization.out_dir}/semantic_data/${item}

@@ -528,9 +528,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
   odometry_dir: data/odometry  # reads <odometry_dir>/<variant's odometry>/<seq>.txt (run_odometry)
   semantic_source: only_building  # semantic points: peaks of segment_radar's masked/<this> radar (building class)
   map_margin_m: 50.0         # the dead-reckoned trajectory must lie within the walls' bounds grown by this (else an error)
-  variants: [odometry_only, hong, hong_continuity, hong_pose_only, hong_pose_only_continuity, semantic_data,
-             semantic_odometry, semantic_odometry_pose_only]  # the DVC matrix: Table 5's rows, and the filter
-                             # ablation's pose-only rows (Radar-OSM's EKF, the filter the paper compared in)
+  variants: [odometry_only, hong, hong_continuity, hong_pose_only, hong_pose_only_continuity, hong_radar_osm,
+             semantic_data, semantic_odometry, semantic_odometry_pose_only]  # the DVC matrix: Table 5's rows, and
+                             # the filter ablation's pose-only rows (Radar-OSM's EKF, the filter the paper compared in)
   definitions:               # features: none (dead reckoning) | peaks (raw radar) | semantic (building radar)
     odometry_only: {features: none, odometry: cfear3, continuity: false}       # the floor a map must beat
     hong: {features: peaks, odometry: cfear3, continuity: false}               # Hong et al. 2023 baseline
@@ -541,6 +541,10 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     hong_pose_only_continuity:                                                 # ... with the continuity weighting:
       {features: peaks, odometry: cfear3, continuity: true,                    # the paper's ablation in the filter
        filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # the paper improved on
+    hong_radar_osm:                                                            # Hong as published: the pose-only
+      {features: peaks, odometry: cfear3, continuity: false,                   # EKF with Radar-OSM's own noise (SPEC
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0, q_longitudinal_m2: 0.4,  # §5): Q = diag(0.4 m^2,
+                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8}}  # 0.17 m^2, 0.017 rad^2), sigma 0.8 m
     semantic_data: {features: semantic, odometry: cfear3, continuity: true}    # paper: semantic points + continuity
     semantic_odometry: {features: semantic, odometry: only_building_imu, continuity: true}  # + semantic odometry
     semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's

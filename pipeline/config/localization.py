@@ -139,9 +139,12 @@ class LocalizationVariant(Section):
 
 def _default_definitions() -> dict[str, LocalizationVariant]:
     pose_only = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0}  # Radar-OSM's EKF: the pose alone
+    published = {**pose_only, "q_longitudinal_m2": 0.4, "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017,
+                 "sigma_lateral_m": 0.8}  # ... with Radar-OSM's own noise
     rows = [("odometry_only", "none", "cfear3", False, {}), ("hong", "peaks", "cfear3", False, {}),
             ("hong_continuity", "peaks", "cfear3", True, {}), ("hong_pose_only", "peaks", "cfear3", False, pose_only),
             ("hong_pose_only_continuity", "peaks", "cfear3", True, pose_only),
+            ("hong_radar_osm", "peaks", "cfear3", False, published),
             ("semantic_data", "semantic", "cfear3", True, {}),
             ("semantic_odometry", "semantic", "only_building_imu", True, {}),
             ("semantic_odometry_pose_only", "semantic", "only_building_imu", True, pose_only)]

@@ -22,6 +22,7 @@ LABELS = {
     "hong_continuity": "Hong + continuity",
     "hong_pose_only": "Hong, pose-only EKF (Radar-OSM's states)",
     "hong_pose_only_continuity": "Hong, pose-only EKF + continuity",
+    "hong_radar_osm": "Hong, pose-only EKF, Radar-OSM's noise",
     "semantic_data": "Semantic data + continuity",
     "semantic_odometry": "Semantic data + odometry (ours)",
     "semantic_odometry_pose_only": "Semantic data + odometry, pose-only EKF",
