@@ -640,7 +640,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # as its prior when the drive returns to it: the state stays bounded on long drives. At
                              # memory 200, false/true: data.val 0.462/0.462 (no building returns), purpose-made
                              # 0.598/0.591 m, most of memory 2000's gain (stop 33). At 2000 nothing is stored on these
-                             # drives
+                             # drives. On a 5 km validation drive (stop 35) memory 2000 equals keeping every state
+                             # (0.6232 m both); at memory 100 store on/off 0.6995/0.6918 (its lost correlations cost)
     building_moves_walls: false  # register against each building state's walls moved back by its estimated shift
                              # (stop 32): data.val 0.497 against 0.497 m, purpose-made 0.616 against 0.608: off
     sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
@@ -672,6 +673,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # hong_continuity 1/3 there: 0.4777/0.4676 and 0.6760/0.6367 (hong 0.4717 and 0.6465).
                              # Held out, 3 more purpose-made drives (seeds 103-105): 0.6568/0.6510/0.6530, 3 again.
                              # At confirm 3 reach_m 0/0.5/1 pooled 1:2:3 over the six drives: 0.5993/0.5985/0.6048
+                             # Stop 35, 4 more held-out drives (seeds 106-109): hong_continuity 0.6908 against hong
+                             # 0.7035; over all ten validation drives -0.7 %, better in 24 of 44 runs
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 1.0         # weight of a point whose side contradicts its wall's track (1: no down-weighting)
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
