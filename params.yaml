@@ -544,7 +544,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     hong_radar_osm:                                                            # Hong as published: the pose-only
       {features: peaks, odometry: cfear3, continuity: false,                   # EKF with Radar-OSM's own noise (SPEC
        filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0, q_longitudinal_m2: 0.4,  # §5): Q = diag(0.4 m^2,
-                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8}}  # 0.17 m^2, 0.017 rad^2), sigma 0.8 m
+                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8,   # 0.17 m^2, 0.017 rad^2), sigma 0.8 m,
+                sigma_yaw_rad: 0.1}}                                           # heading sigma 0.1 rad
     semantic_data: {features: semantic, odometry: cfear3, continuity: true}    # paper: semantic points + continuity
     semantic_odometry: {features: semantic, odometry: only_building_imu, continuity: true}  # + semantic odometry
     semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's
@@ -644,7 +645,11 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # (0.6232 m both); at memory 100 store on/off 0.6995/0.6918 (its lost correlations cost)
     building_moves_walls: false  # register against each building state's walls moved back by its estimated shift
                              # (stop 32): data.val 0.497 against 0.497 m, purpose-made 0.616 against 0.608: off
-    sigma_yaw_rad: 0.1       # Radar-OSM heading sigma 0.1 rad
+    sigma_yaw_rad: 0.2       # heading sigma (rad) added to the registration's covariance (Radar-OSM: 0.1). Stop 35, chosen
+                             # on validation drives only (--score plain, 4 map variants) 0.03/0.05/0.1/0.2/0.4: data.val
+                             # (8 maps) 0.5053/0.4823/0.4555/0.4496/0.4506, purpose-made (4 maps) 0.6687/0.6282/0.5913/
+                             # 0.5906/0.5923 m, pooled 1:2 best at 0.2; 0.1/0.2 on the seven held-out drives (seeds
+                             # 103-109): 0.6510/0.6417 and 0.6605/0.6533 m (docs/localization.md, stop 35)
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our
