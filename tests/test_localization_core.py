@@ -208,6 +208,23 @@ def test_a_variant_can_run_its_own_filter():
                                                                     "filter": bad}}, "variants": ["x"]})
 
 
+def test_hong_as_published_keeps_radar_osms_noise_whatever_our_filter_is():
+    """The report row ``hong_radar_osm`` runs Radar-OSM's pose-only EKF with its published noise (SPEC section 5),
+    in params.yaml and in the code's defaults, even where our own filter settings differ."""
+    from pathlib import Path
+
+    from pipeline.config.localization import LocalizationParams
+    from stages.common import load_params
+
+    published = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0, "q_longitudinal_m2": 0.4,
+                 "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017, "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1}
+    ours = load_params(Path(__file__).resolve().parents[1] / "params.yaml").localization
+    other = {**ours.filter.model_dump(), "sigma_yaw_rad": 0.3, "sigma_lateral_m": 2.0, "q_yaw_rad2": 1e-6}
+    for loc in (ours, LocalizationParams.model_validate({"filter": other})):  # params.yaml; the code's definitions
+        f = loc.filter.for_variant(loc.definitions["hong_radar_osm"])
+        assert {k: getattr(f, k) for k in published} == published
+
+
 def test_ekf_predict_and_update():
     cfg = FilterParams()
     f = PoseEkf(np.array([0.0, 0.0, np.pi / 2]), cfg)
