@@ -601,6 +601,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # purpose-made drive. Chosen on validation drives only (bench/tune_localization.py, 8 maps):
                              # purpose-made drives, hong + hong_continuity, offset-removed mean error 0.017/1e-4/1e-5:
                              # 6.479/1.317/0.879 m, runs losing the map (mean error > 5 m) 7/1/0 of 32 (docs/localization.md)
+                             # Stop 35, at sigma_yaw_rad 0.2, 3e-6/1e-5/3e-5: data.val 0.4546/0.4496/0.4906, purpose-made
+                             # 0.6119/0.5906/0.6032 m (--score plain, 4 map variants): 1e-5 stays
     q_yaw_by_odometry_rad2:  # q_yaw_rad2 of the variants predicting with these odometries. only_building_imu's heading
                              # (gyro prior) drifts 0.8-2.3e-8 rad^2 per 1.25 s, CFEAR-3's 2-5e-6 (bench/odometry_noise.py).
                              # Chosen on validation drives only, scoring semantic_odometry alone (bench/tune_localization.py
