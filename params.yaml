@@ -627,6 +627,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # sigma 1) 0.8/1.2/1.6/2.4: data.val (8 maps) 0.500/0.494/0.497/0.507 m, purpose-made drives
                              # (4 maps) -/0.611/0.608/0.624 m; pooled 1:2 by drives 1.2/1.6 tie, so 1.6 (stop 30 without
                              # building states: 2.4; docs/localization.md, stop 31)
+                             # Stop 35, at sigma_yaw_rad 0.2, 1.2/1.6/2.0: data.val 0.4612/0.4496/0.4537, purpose-made
+                             # 0.5817/0.5906/0.5953 m; the sets disagree, pooled 1:2 a tie (0.5415/0.5436/0.5481): 1.6
     building_sigma_m: 1.0    # each registered building's own outline shift as a filter state (our addition): its prior
                              # sigma, m; 0: no building states. A map's error belongs to each building and repeats in
                              # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
