@@ -99,6 +99,11 @@ def _get(loc: dict, key: str):
     return loc[section][name]
 
 
+def _has(loc: dict, key: str) -> bool:
+    section, name = key.split(".")
+    return isinstance(loc.get(section), dict) and name in loc[section]
+
+
 def read_with_ins(p, seq_name: str, txt: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t_us, poses, the INS radar poses at those scans) of a trajectory in the Boreas odometry format on
     ``seq_name``; poses are [S, 4, 4]."""
@@ -249,6 +254,11 @@ def main(argv: list[str] | None = None) -> dict:
     variants = variants_of(p, args.variants, "tune_localization")
     odometries, segment = inputs_of(p, variants)
     base = yaml.safe_load(Path(args.params).read_text())
+    # the search starts from the params' values: a key they lack stops here, before minutes of input making
+    lacking = [k for k in grids if not _has(base["localization"], k)]
+    if lacking:
+        raise SystemExit(f"tune_localization: {args.params} has no localization setting {lacking} to start from")
+    start = {k: _get(base["localization"], k) for k in grids}
     split = "validation split" if args.raw_dir is None else "purpose-made validation drives"
     scored = "mean error m" if args.score == "plain" else "mean error m with the drive's constant offset removed"
     field = "mean_error_m" if args.score == "plain" else "offset_removed_mean_m"  # the LocError field scored
@@ -303,7 +313,6 @@ def main(argv: list[str] | None = None) -> dict:
             print("\n".join(f"      targets, {t}" for t in target_counts(runs_of, dead)), flush=True)
             return -float(np.mean(errors))
 
-        start = {k: _get(base["localization"], k) for k in grids}
         best, final = coordinate_search(start, grids, score, rounds=args.rounds, bounds=BOUNDS,
                                         max_extend=args.max_extend)
     print("chosen: " + ", ".join(f"localization.{k}={best[k]}" for k in grids) + f"   ({scored} {-final:.4f})")

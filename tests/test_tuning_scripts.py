@@ -285,10 +285,5 @@ def test_every_localization_grid_key_is_a_setting_of_params_yaml():
     lacks fails only after the inputs are made, minutes in."""
     mod = _script("tune_localization")
     loc = yaml.safe_load((ROOT / "params.yaml").read_text())["localization"]
-    missing = []
-    for k in mod.GRID:
-        try:
-            mod._get(loc, k)  # the tuner's own lookup of its start point
-        except KeyError:
-            missing.append(k)
+    missing = [k for k in mod.GRID if not mod._has(loc, k)]  # the tuner's own check of its start point
     assert not missing, f"tune_localization.GRID keys not in params.yaml's localization section: {missing}"
