@@ -32,7 +32,7 @@ def point_sides(xy_vehicle: np.ndarray) -> np.ndarray:
 class ContinuityTracker:
     def __init__(self, cfg: ContinuityParams, n_walls: int):
         self.cfg = cfg
-        self.side = np.zeros(n_walls, np.int8)  # 0: not tracked
+        self.side = np.zeros(n_walls, np.int8)  # the majority side at the wall's last use (0: never used)
         self.last = np.full(n_walls, -(10**9), np.int64)
         self.hits = np.zeros(n_walls, np.int64)  # scans that used the wall since its track last lapsed
         self.scan = 0
@@ -40,8 +40,8 @@ class ContinuityTracker:
 
     def tracked(self) -> np.ndarray:
         """[W] bool: walls tracked at the current scan."""
-        return ((self.side != 0) & (self.scan - self.last <= self.cfg.memory_scans)
-                & (self.hits >= self.cfg.confirm_scans))
+        # hits >= confirm_scans >= 1 implies the wall was used, so it has a side
+        return (self.scan - self.last <= self.cfg.memory_scans) & (self.hits >= self.cfg.confirm_scans)
 
     def associate(
         self, walls: WallMap, xy: np.ndarray, normal: np.ndarray, sides: np.ndarray, reg: RegistrationParams
