@@ -629,6 +629,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # building states: 2.4; docs/localization.md, stop 31)
                              # Stop 35, at sigma_yaw_rad 0.2, 1.2/1.6/2.0: data.val 0.4612/0.4496/0.4537, purpose-made
                              # 0.5817/0.5906/0.5953 m; the sets disagree, pooled 1:2 a tie (0.5415/0.5436/0.5481): 1.6
+                             # Stop 36, eight held-out drives (4 maps): 0.8/1.2/1.6/2.0 seeds 111-114 0.6258/0.6265/
+                             # 0.6285/0.6321, seeds 115-118 -/0.5481/0.5507/0.5540 m: a plateau (0.4 %), 1.6 stays
     building_sigma_m: 1.0    # each registered building's own outline shift as a filter state (our addition): its prior
                              # sigma, m; 0: no building states. A map's error belongs to each building and repeats in
                              # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
