@@ -620,6 +620,11 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
                              # both sets: 1e-3
     q_period_s: 1.25
+    q_distance_m: 0.0        # > 0: the three q_ above are per this many metres driven, not per q_period_s (our
+                             # option); 0: per time, as Radar-OSM. CFEAR-3's yaw error variance grows with the distance
+                             # per 1.25 s (1.4e-6/2.3e-6/5.2e-6/1.2e-5 rad^2 at 0-5/5-10/10-15/15-20 m, 8 validation
+                             # drives), but 10 m (the same noise at 8 m/s) did not help: held-out seeds 111-114 / 115-118
+                             # (4 maps, --score plain) 0.6354 / 0.5489 against 0.6285 / 0.5507 m per time (stop 36)
     sigma_lateral_m: 1.6     # measurement sigma (m) added to the registration's covariance in x and y (Radar-OSM: 0.8
                              # lateral). The Hessian sees the points' noise, not the map's: outlines misplaced by 1-7 m
                              # per building, the same in scan after scan. With the building states below, re-chosen on

@@ -76,6 +76,7 @@ GRID = {
     "filter.offset_init_sigma_m": [0.0, 1.5, 3.0],  # the map-offset state: score with --score plain (docstring)
     "filter.q_offset_m2": [1e-5, 1e-4, 1e-3],
     "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state
+    "filter.q_distance_m": [0.0, 10.0],  # the pose noise per 10 m driven instead of per 1.25 s (0: per time)
     "filter.sigma_yaw_rad": [0.05, 0.1, 0.2],  # the registration's heading sigma floor (Radar-OSM: 0.1 rad)
     "filter.building_sigma_m": [0.0, 1.0, 2.0],  # per-building outline shifts as filter states (0: none)
     "filter.building_memory_scans": [8, 20, 60],
@@ -89,7 +90,7 @@ BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m"
           "filter.q_yaw_rad2": (1e-7, 0.1), "filter.q_lateral_m2": (1e-4, 2.0),
           "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
           "filter.q_offset_m2": (1e-7, 1.0), "filter.sigma_lateral_m": (0.05, 10.0),
-          "filter.sigma_yaw_rad": (0.005, 3.0),
+          "filter.sigma_yaw_rad": (0.005, 3.0), "filter.q_distance_m": (0.0, 100.0),
           "filter.building_sigma_m": (0.0, 20.0), "filter.building_memory_scans": (1, 4000)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
 

@@ -239,6 +239,25 @@ def test_ekf_predict_and_update():
     assert np.all(np.diag(f.P) < np.diag(before))
 
 
+def test_ekf_process_noise_per_distance_driven_when_q_distance_m_is_set():
+    def growth(cfg, u, dt):
+        f = PoseEkf(np.zeros(3), cfg)
+        before = f.P[:3, :3].copy()
+        f.predict(np.asarray(u, float), dt)
+        return f.P[:3, :3] - before
+
+    per_time = FilterParams(q_offset_m2=0.0)
+    per_metre = FilterParams(q_offset_m2=0.0, q_distance_m=10.0)
+    # heading east, a straight step: the yaw variance grows by q_yaw times time or distance, not both
+    assert np.isclose(growth(per_time, [20.0, 0, 0], 1.25)[2, 2], per_time.q_yaw_rad2)
+    assert np.isclose(growth(per_metre, [20.0, 0, 0], 1.25)[2, 2], 2 * per_metre.q_yaw_rad2)
+    assert np.isclose(growth(per_metre, [5.0, 0, 0], 1.25)[2, 2], 0.5 * per_metre.q_yaw_rad2)
+    # the same 10 m over 1.25 s gives the time model's noise, at rest none at all
+    assert np.allclose(growth(per_metre, [10.0, 0, 0], 1.25), growth(per_time, [10.0, 0, 0], 1.25))
+    assert np.allclose(growth(per_metre, [0.0, 0, 0], 5.0), 0.0)
+    assert growth(per_time, [0.0, 0, 0], 5.0)[2, 2] > 0
+
+
 def test_a_variants_odometry_can_have_its_own_yaw_noise():
     from pipeline.config.localization import LocalizationParams, LocalizationVariant
     from pipeline.localization.localizer import OsmLocalizer

@@ -66,6 +66,9 @@ class FilterParams(Section):
     q_lateral_m2: float = Field(0.17, ge=0)
     q_yaw_rad2: float = Field(0.017, ge=0)
     q_period_s: float = Field(1.25, gt=0)
+    q_distance_m: float = Field(
+        0.0, ge=0, description="> 0: the pose's process noise (q_longitudinal_m2, q_lateral_m2, q_yaw_rad2) is per "
+        "this many metres driven, as an odometry's drift is (our addition); 0: per q_period_s (Radar-OSM)")
     sigma_lateral_m: float = Field(0.8, gt=0, description="measurement sigma floor, position (Radar-OSM lateral)")
     sigma_yaw_rad: float = Field(0.1, gt=0, description="measurement sigma floor, heading (Radar-OSM)")
     init_sigma_m: float = Field(0.5, gt=0, description="initial position sigma (first INS pose)")

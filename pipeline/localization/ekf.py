@@ -112,7 +112,9 @@ class PoseEkf:
         return m
 
     def predict(self, u: np.ndarray, dt_s: float) -> None:
-        """Move by the odometry increment ``u`` = (dx, dy, dyaw) in the vehicle frame over ``dt_s``."""
+        """Move by the odometry increment ``u`` = (dx, dy, dyaw) in the vehicle frame over ``dt_s``. The pose's
+        process noise grows with ``dt_s / q_period_s``, or with the distance driven ``|u_xy| / q_distance_m`` when
+        that is set; the map offset's walk always with time."""
         u = np.asarray(u, float)
         th = self.s[2]
         c, s = np.cos(th), np.sin(th)
@@ -120,7 +122,8 @@ class PoseEkf:
         G = np.eye(3)
         G[:2, :2] = se2.rot(th)
         f = max(dt_s, 0.0) / self.cfg.q_period_s
-        Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * f
+        fq = float(np.hypot(u[0], u[1])) / self.cfg.q_distance_m if self.cfg.q_distance_m > 0 else f
+        Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * fq
         self.s[:3] = se2.compose(self.s[:3], u)
         # P <- Fn P Fn^T + Qn with Fn the identity but for the pose block F: only the pose's rows and columns
         # change, O(n) instead of the O(n^3) of the full product (the building states make n ~100-200)
