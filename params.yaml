@@ -620,6 +620,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
                              # both sets: 1e-3
     q_period_s: 1.25
+    heading_bias_sigma_rad_m: 0.0  # the odometry's heading-rate bias (rad per metre driven) as a filter state (our
+                             # option): its prior sigma; 0: no bias state. CFEAR-3 turns up to 1e-4 rad/m on straights
+                             # at speed, with a sign that changes from drive to drive. 1e-4 with q_heading_bias 1e-9 made
+                             # the held-out seeds 111-114 / 115-118 (4 maps, --score plain) worse: 0.6449 / 0.5633 against
+                             # 0.6285 / 0.5507 m (semantic_odometry, gyro-aided, +13 % / +3 %; docs/localization.md stop 36)
+    q_heading_bias: 0.0      # random walk of that bias per q_period_s ((rad/m)^2)
     q_distance_m: 0.0        # > 0: the three q_ above are per this many metres driven, not per q_period_s (our
                              # option); 0: per time, as Radar-OSM. CFEAR-3's yaw error variance grows with the distance
                              # per 1.25 s (1.4e-6/2.3e-6/5.2e-6/1.2e-5 rad^2 at 0-5/5-10/10-15/15-20 m, 8 validation

@@ -426,12 +426,16 @@ def test_building_states_count_a_misplaced_building_once_not_every_scan():
     assert held[1] < 0.45 * white[1] and held[1] - held[0] < 0.5 * (white[1] - white[0])
 
 
-def test_ekf_structured_predict_and_update_equal_the_full_matrix_products():
+@pytest.mark.parametrize("bias", [0.0, 2e-4], ids=["pose_offset_buildings", "and_heading_bias"])
+def test_ekf_structured_predict_and_update_equal_the_full_matrix_products(bias):
     # the filter skips the n x n products (O(n^2) in the state size); the textbook forms must agree
     from pipeline.odometry import se2
 
-    cfg = FilterParams(building_sigma_m=1.5, offset_init_sigma_m=3.0, q_offset_m2=1e-3)
+    cfg = FilterParams(building_sigma_m=1.5, offset_init_sigma_m=3.0, q_offset_m2=1e-3,
+                       heading_bias_sigma_rad_m=bias, q_heading_bias=1e-9)
     f = PoseEkf(np.array([3.0, -2.0, 0.4]), cfg)
+    if bias:
+        f.s[f.ib] = 1e-4
     rng = np.random.default_rng(5)
     for _ in range(6):
         u, dt = rng.normal(size=3) * [2.0, 0.2, 0.05], 0.25
@@ -442,7 +446,13 @@ def test_ekf_structured_predict_and_update_equal_the_full_matrix_products():
         G[:2, :2] = se2.rot(th)
         Q = G @ np.diag([cfg.q_longitudinal_m2, cfg.q_lateral_m2, cfg.q_yaw_rad2]) @ G.T * dt / cfg.q_period_s
         Q[3:5, 3:5] += np.eye(2) * cfg.q_offset_m2 * dt / cfg.q_period_s
+        yaw = f.s[2] + u[2]
+        if bias:  # yaw' = yaw + u_yaw - b |u_xy|
+            F[2, 5] = -np.hypot(u[0], u[1])
+            Q[5, 5] += cfg.q_heading_bias * dt / cfg.q_period_s
+            yaw -= f.s[f.ib] * np.hypot(u[0], u[1])
         f.predict(u, dt)
+        assert np.isclose(f.s[2], se2.wrap(yaw))
         assert np.allclose(f.P, F @ P @ F.T + Q, rtol=0, atol=1e-12)
         ids = rng.choice(9, 3, replace=False)
         f.add_buildings(ids)
@@ -453,6 +463,22 @@ def test_ekf_structured_predict_and_update_equal_the_full_matrix_products():
         I_K = np.eye(len(f.s)) - K @ H
         f.update(f.map_pose + rng.normal(size=3) * [0.5, 0.5, 0.02], R, ids, A)
         assert np.allclose(f.P, I_K @ P @ I_K.T + K @ R @ K.T, rtol=0, atol=1e-12)
+
+
+def test_ekf_heading_bias_state_learns_an_odometry_that_turns_on_straights():
+    # the odometry reports a turn of 1e-3 rad per metre on a straight road east; positions measured along it
+    # (north = 0) teach the filter the bias, and its heading stays east where the plain filter's turns away
+    def run(sigma):
+        cfg = FilterParams(q_yaw_rad2=1e-6, heading_bias_sigma_rad_m=sigma, q_heading_bias=0.0)
+        f = PoseEkf(np.zeros(3), cfg)
+        for _ in range(60):
+            f.predict(np.array([10.0, 0.0, 1e-2]), 1.25)
+            f.update(np.array([f.x[0], 0.0, f.x[2]]), np.diag([1.0, 0.25, 1e6]))
+        return f
+
+    plain, biased = run(0.0), run(2e-3)
+    assert biased.s[biased.ib] == pytest.approx(1e-3, rel=0.1)
+    assert abs(biased.x[2]) < 0.2 * abs(plain.x[2])
 
 
 def test_ekf_building_states_enter_and_leave():

@@ -79,6 +79,10 @@ class FilterParams(Section):
         0.0, ge=0, description="prior sigma of the map's translation offset, a state of the filter (our addition); "
         "0: no offset state (Radar-OSM's EKF)")
     q_offset_m2: float = Field(0.0, ge=0, description="random walk of the map offset per q_period_s (m^2)")
+    heading_bias_sigma_rad_m: float = Field(
+        0.0, ge=0, description="prior sigma of the odometry's heading-rate bias (rad per metre driven), a filter "
+        "state (our addition): the odometry's yaw increment less bias x distance is the motion; 0: no bias state")
+    q_heading_bias: float = Field(0.0, ge=0, description="random walk of that bias per q_period_s ((rad/m)^2)")
     building_sigma_m: float = Field(
         0.0, ge=0, description="prior sigma of each registered building's own outline shift, a filter state while "
         "in use (our addition); 0: no building states")

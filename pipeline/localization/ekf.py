@@ -22,6 +22,11 @@ scans can move the pose by one building's worth of evidence, not twenty. A build
 ``building_store`` its marginal is kept and comes back as the building's prior when a registration uses it
 again (the correlations with the pose are lost, so the returning building counts a little more than it should;
 memory in the state without that loss grows the state with every building the drive passes).
+
+With ``heading_bias_sigma_rad_m`` > 0 the state also holds the odometry's heading-rate bias ``beta`` (rad per
+metre driven; our addition, after the offset): the filter moves by the odometry's yaw increment less
+``beta * distance``, and ``beta`` walks ``q_heading_bias`` per ``q_period_s``. With ``q_distance_m`` > 0 the
+pose's process noise is per that many metres driven instead of per ``q_period_s``. Both are off by default.
 """
 
 from __future__ import annotations
@@ -36,10 +41,13 @@ class PoseEkf:
     def __init__(self, x0: np.ndarray, cfg: FilterParams):
         self.cfg = cfg
         self.offset_state = cfg.offset_init_sigma_m > 0
-        n = 5 if self.offset_state else 3
+        self.bias_state = cfg.heading_bias_sigma_rad_m > 0
+        n = 3 + 2 * self.offset_state + self.bias_state
+        self.ib = n - 1 if self.bias_state else None  # index of the heading-rate bias
         self.s = np.zeros(n)
         self.s[:3] = np.asarray(x0, float)
-        sig = [cfg.init_sigma_m, cfg.init_sigma_m, cfg.init_sigma_rad] + [cfg.offset_init_sigma_m] * (n - 3)
+        sig = ([cfg.init_sigma_m, cfg.init_sigma_m, cfg.init_sigma_rad] + [cfg.offset_init_sigma_m] * (2 * self.offset_state)
+               + [cfg.heading_bias_sigma_rad_m] * self.bias_state)
         self.P = np.diag(np.square(sig))
         self.H = np.eye(3, n)  # a registration measures the map pose: the pose, plus the offset where it is a state
         if self.offset_state:
@@ -124,15 +132,29 @@ class PoseEkf:
         f = max(dt_s, 0.0) / self.cfg.q_period_s
         fq = float(np.hypot(u[0], u[1])) / self.cfg.q_distance_m if self.cfg.q_distance_m > 0 else f
         Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * fq
-        self.s[:3] = se2.compose(self.s[:3], u)
-        # P <- Fn P Fn^T + Qn with Fn the identity but for the pose block F: only the pose's rows and columns
-        # change, O(n) instead of the O(n^3) of the full product (the building states make n ~100-200)
         P = self.P
-        P[:3, 3:] = F @ P[:3, 3:]
-        P[3:, :3] = P[:3, 3:].T
-        P[:3, :3] = F @ P[:3, :3] @ F.T + G @ Q @ G.T
-        k = np.arange(3, self.base)
-        P[k, k] += self.cfg.q_offset_m2 * f  # the offset's walk
+        if self.bias_state:  # the motion is the odometry's yaw less bias x distance: yaw' = yaw + u_yaw - b d
+            d = float(np.hypot(u[0], u[1]))
+            self.s[:3] = se2.compose(self.s[:3], u - np.array([0.0, 0.0, self.s[self.ib] * d]))
+            # rows 0-2 of Fn are [F | -d e_yaw at the bias]; every other row is the identity's
+            M = F @ P[:3, :]
+            M[2] -= d * P[self.ib]
+            P[:3, 3:] = M[:, 3:]
+            P[3:, :3] = M[:, 3:].T
+            P[:3, :3] = M[:, :3] @ F.T + G @ Q @ G.T
+            P[:3, 2] -= d * M[:, self.ib]
+            P[2, :3] = P[:3, 2]
+            P[self.ib, self.ib] += self.cfg.q_heading_bias * f
+        else:
+            self.s[:3] = se2.compose(self.s[:3], u)
+            # P <- Fn P Fn^T + Qn with Fn the identity but for the pose block F: only the pose's rows and columns
+            # change, O(n) instead of the O(n^3) of the full product (the building states make n ~100-200)
+            P[:3, 3:] = F @ P[:3, 3:]
+            P[3:, :3] = P[:3, 3:].T
+            P[:3, :3] = F @ P[:3, :3] @ F.T + G @ Q @ G.T
+        if self.offset_state:
+            k = np.arange(3, 5)
+            P[k, k] += self.cfg.q_offset_m2 * f  # the offset's walk
 
     def _measurement(self, buildings, sensitivity) -> np.ndarray:
         """[3, n] measurement Jacobian: the map pose, plus each building state's sensitivity."""
