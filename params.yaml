@@ -536,21 +536,25 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     hong: {features: peaks, odometry: cfear3, continuity: false}               # Hong et al. 2023 baseline
     hong_continuity: {features: peaks, odometry: cfear3, continuity: true}     # ablation: continuity alone
     hong_pose_only:                                                            # ablation: Radar-OSM's EKF holds the
-      {features: peaks, odometry: cfear3, continuity: false,                   # pose alone: no map-offset and no
-       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # building states (the noise below)
+      {features: peaks, odometry: cfear3, continuity: false,                   # pose alone: no map-offset, building
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # or heading-bias states (the noise
+                heading_bias_sigma_rad_m: 0.0}}                                # below)
     hong_pose_only_continuity:                                                 # ... with the continuity weighting:
       {features: peaks, odometry: cfear3, continuity: true,                    # the paper's ablation in the filter
-       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # the paper improved on
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # the paper improved on
+                heading_bias_sigma_rad_m: 0.0}}
     hong_radar_osm:                                                            # Hong as published: the pose-only
       {features: peaks, odometry: cfear3, continuity: false,                   # EKF with Radar-OSM's own noise (SPEC
-       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0, q_longitudinal_m2: 0.4,  # §5): Q = diag(0.4 m^2,
-                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8,   # 0.17 m^2, 0.017 rad^2), sigma 0.8 m,
-                sigma_yaw_rad: 0.1}}                                           # heading sigma 0.1 rad
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # §5): Q = diag(0.4 m^2, 0.17 m^2,
+                heading_bias_sigma_rad_m: 0.0, q_longitudinal_m2: 0.4,         # 0.017 rad^2), sigma 0.8 m,
+                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8,   # heading sigma 0.1 rad
+                sigma_yaw_rad: 0.1}}
     semantic_data: {features: semantic, odometry: cfear3, continuity: true}    # paper: semantic points + continuity
     semantic_odometry: {features: semantic, odometry: only_building_imu, continuity: true}  # + semantic odometry
     semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's
       {features: semantic, odometry: only_building_imu, continuity: true,      # pose-only EKF: against
-       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0}}              # hong_pose_only, the paper's claim
+       filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # hong_pose_only, the paper's claim
+                heading_bias_sigma_rad_m: 0.0}}
   peaks:                     # per-azimuth peaks; all Radar-OSM's published values (SPEC §5)
     prominence: 10.0         # scipy prominence (raw 0-255), window +-min_spacing_m
     min_spacing_m: 4.0       # no higher bin within this distance on the beam

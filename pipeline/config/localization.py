@@ -145,7 +145,8 @@ class LocalizationVariant(Section):
 
 
 def _default_definitions() -> dict[str, LocalizationVariant]:
-    pose_only = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0}  # Radar-OSM's EKF: the pose alone
+    # Radar-OSM's EKF: the pose alone (no offset, building or heading-bias state)
+    pose_only = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0, "heading_bias_sigma_rad_m": 0.0}
     published = {**pose_only, "q_longitudinal_m2": 0.4, "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017,
                  "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1}  # ... with Radar-OSM's own noise
     rows = [("odometry_only", "none", "cfear3", False, {}), ("hong", "peaks", "cfear3", False, {}),
