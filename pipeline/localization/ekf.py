@@ -130,28 +130,26 @@ class PoseEkf:
         G = np.eye(3)
         G[:2, :2] = se2.rot(th)
         f = max(dt_s, 0.0) / self.cfg.q_period_s
-        fq = float(np.hypot(u[0], u[1])) / self.cfg.q_distance_m if self.cfg.q_distance_m > 0 else f
+        d = float(np.hypot(u[0], u[1]))  # metres driven
+        fq = d / self.cfg.q_distance_m if self.cfg.q_distance_m > 0 else f
         Q = np.diag([self.cfg.q_longitudinal_m2, self.cfg.q_lateral_m2, self.cfg.q_yaw_rad2]) * fq
-        P = self.P
         if self.bias_state:  # the motion is the odometry's yaw less bias x distance: yaw' = yaw + u_yaw - b d
-            d = float(np.hypot(u[0], u[1]))
-            self.s[:3] = se2.compose(self.s[:3], u - np.array([0.0, 0.0, self.s[self.ib] * d]))
-            # rows 0-2 of Fn are [F | -d e_yaw at the bias]; every other row is the identity's
-            M = F @ P[:3, :]
+            u = u - np.array([0.0, 0.0, self.s[self.ib] * d])
+        self.s[:3] = se2.compose(self.s[:3], u)
+        # P <- Fn P Fn^T + Qn with Fn the identity but for the pose rows [F | -d e_yaw at the bias]: only the
+        # pose's rows and columns change, O(n) instead of the O(n^3) of the full product (the building states
+        # make n ~100-200)
+        P = self.P
+        M = F @ P[:3, :]
+        if self.bias_state:
             M[2] -= d * P[self.ib]
-            P[:3, 3:] = M[:, 3:]
-            P[3:, :3] = M[:, 3:].T
-            P[:3, :3] = M[:, :3] @ F.T + G @ Q @ G.T
+        P[:3, 3:] = M[:, 3:]
+        P[3:, :3] = M[:, 3:].T
+        P[:3, :3] = M[:, :3] @ F.T + G @ Q @ G.T
+        if self.bias_state:
             P[:3, 2] -= d * M[:, self.ib]
             P[2, :3] = P[:3, 2]
             P[self.ib, self.ib] += self.cfg.q_heading_bias * f
-        else:
-            self.s[:3] = se2.compose(self.s[:3], u)
-            # P <- Fn P Fn^T + Qn with Fn the identity but for the pose block F: only the pose's rows and columns
-            # change, O(n) instead of the O(n^3) of the full product (the building states make n ~100-200)
-            P[:3, 3:] = F @ P[:3, 3:]
-            P[3:, :3] = P[:3, 3:].T
-            P[:3, :3] = F @ P[:3, :3] @ F.T + G @ Q @ G.T
         if self.offset_state:
             k = np.arange(3, 5)
             P[k, k] += self.cfg.q_offset_m2 * f  # the offset's walk
