@@ -521,3 +521,42 @@ def test_registering_against_moved_walls_changes_where_not_what_the_filter_measu
         assert runs[moves][1][1] > 0.05  # the misplaced building's state has learnt part of its 1 m
     assert runs[True][0] == pytest.approx(runs[False][0], abs=2e-3)
     assert np.allclose(runs[True][1], runs[False][1], atol=5e-3)
+
+
+def _stand_off_the_street(search_m: float, start_y: float, scans: int = 12) -> tuple[float, list]:
+    """A vehicle standing in a street (walls 12 m either side) while the filter, confident (0.3 m), starts
+    ``start_y`` m to its left (gate 4.5 m, as params.yaml): (the final lateral error, m; the logs)."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    walls = walls_from_rings(street(length=200.0))
+    truth = np.array([100.0, 0.0, 0.0])
+    p = LocalizationParams.model_validate({
+        "filter": {"init_sigma_m": 0.3, "q_longitudinal_m2": 1e-4, "q_lateral_m2": 1e-4, "q_yaw_rad2": 1e-8,
+                   "gate_m": 4.5},
+        "registration": {"search_lateral_m": search_m}})
+    loc = OsmLocalizer(walls, p, LocalizationVariant(features="peaks", odometry="cfear3"),
+                       truth + [0.0, start_y, 0.0])
+    rng = np.random.default_rng(8)
+    logs = []
+    for i in range(scans):
+        x, row = loc.step(250_000 * i, truth, sample_points(walls, truth, rng, spacing=1.0))
+        logs.append(row)
+    return abs(float(x[1] - truth[1])), logs
+
+
+def test_a_side_fit_finds_the_walls_a_drifted_prediction_lost():
+    # 3.5 m off, beyond the 2 m association gate: from the prediction alone the filter stays off the street's walls
+    err0, logs0 = _stand_off_the_street(0.0, 3.5)
+    assert err0 > 2.0 and all(r.search_shift_m == 0 for r in logs0)
+    # registering also from 2.5 m either side: the fit from the right (towards the truth) wins and pulls it back
+    err, logs = _stand_off_the_street(2.5, 3.5)
+    assert err < 0.5
+    assert logs[0].search_shift_m == -2.5 and logs[0].registered
+
+
+def test_a_side_fit_leaves_a_prediction_that_fits_alone():
+    err0, logs0 = _stand_off_the_street(0.0, 0.4)
+    err, logs = _stand_off_the_street(2.5, 0.4)
+    assert all(r.search_shift_m == 0 for r in logs) and all(r.registered for r in logs)
+    assert err == err0 and [r.corr_dy_m for r in logs] == [r.corr_dy_m for r in logs0]
