@@ -584,10 +584,6 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     min_associations: 6      # fewer associated surface points: no registration, odometry only (our choice)
     min_eigen_ratio: 0.05    # Hessian direction < 5 % of the strongest (metres, radians x rms lever) is unobservable
     point_sigma_m: 0.5       # per-point wall-distance noise behind the Hessian covariance (our choice; tuned, below)
-    search_lateral_m: 0.0    # > 0: also register from the prediction moved this far left and right (our addition); a
-                             # side fit with search_gain times the prediction's support (sum of robust weights, and 5
-                             # more) replaces it, so a pose that drifted past the 2 m gate finds its walls again. 0: off
-    search_gain: 1.5
   filter:                    # SE(2) EKF in the map frame
     q_longitudinal_m2: 0.001 # process noise per 1.25 s, longitudinal (Radar-OSM: 0.4 m^2). Chosen on validation drives
                              # only (bench/tune_localization.py --map-draws 8, offset-removed mean error, all four map

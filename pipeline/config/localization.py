@@ -57,13 +57,6 @@ class RegistrationParams(Section):
     min_eigen_ratio: float = Field(0.05, gt=0, lt=1,
                                    description="a Hessian direction weaker than this fraction of the strongest is unobservable")
     point_sigma_m: float = Field(0.5, gt=0, description="noise of one surface point's wall distance")
-    search_lateral_m: float = Field(
-        0.0, ge=0, description="> 0: also register from the predicted pose moved this far to either side (our "
-        "addition) and take that fit where its support is search_gain times the prediction's: a pose that has "
-        "drifted beyond the association gate finds its walls again; 0: from the prediction only (Radar-OSM)")
-    search_gain: float = Field(
-        1.5, gt=1, description="a side fit replaces the prediction's when its support (the sum of the points' "
-        "robust weights) is at least this times the prediction's, and 5 more")
 
 
 class FilterParams(Section):

@@ -97,12 +97,6 @@ class PoseEkf:
         k = self.slot[int(b)]
         return self.s[k:k + 2].copy(), self.P[k:k + 2, k:k + 2].copy()
 
-    def widen(self, direction: np.ndarray, variance: float) -> None:
-        """Add ``variance`` to the position's covariance along unit ``direction`` (the pose is less certain there
-        than the filter believed: a side fit of the registration found the walls away from the prediction)."""
-        u = np.asarray(direction, float)
-        self.P[:2, :2] += variance * np.outer(u, u)
-
     def building_shift(self, b: int) -> np.ndarray:
         """The estimated shift of building ``b``'s outline beyond the map offset (zero when not a state)."""
         k = self.slot.get(int(b))

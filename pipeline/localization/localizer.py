@@ -82,8 +82,6 @@ class ScanLog:
     offset_y_m: float = 0.0
     building_states: int = 0
     buildings_restored: int = 0  # buildings that came back into the state with their stored shift (building_store)
-    search_shift_m: float = 0.0  # the side fit taken instead of the prediction's (registration.search_lateral_m):
-                                 # its start, metres to the left (+) or right (-) of the prediction; 0: none
 
 
 class OsmLocalizer:
@@ -130,27 +128,6 @@ class OsmLocalizer:
             for b in old:
                 del self._seen[b]
 
-    def _side_search(self, res, walls: WallMap, x: np.ndarray, xy: np.ndarray, nrm: np.ndarray, fn):
-        """``registration.search_lateral_m``: register again from the prediction moved that far to the left and
-        to the right; a side fit whose support is ``search_gain`` times the prediction's (and 5 more) replaces
-        it. A drift beyond the association gate then finds the walls again, where the prediction's fit follows
-        too few of them. Returns (result, the pose it started from, the points placed there, the shift)."""
-        reg = self.cfg.registration
-        lat = se2.rot(x[2])[:, 1]
-        best, shift, need = None, 0.0, max(reg.search_gain * res.support, res.support + 5.0) if res.ok else 5.0
-        changed = self.track.changed if self.track is not None else 0
-        for s in (reg.search_lateral_m, -reg.search_lateral_m):
-            o = s * lat
-            alt = register(walls, xy + o, nrm, x[:2] + o, reg, weights=np.ones(len(xy)), associate_fn=fn)
-            if alt.ok and alt.support >= need and (best is None or alt.support > best.support):
-                best, shift = alt, s
-        if self.track is not None:
-            self.track.changed = changed  # the log keeps the prediction's count; the weighting is the same
-        if best is None:
-            return res, x, xy, 0.0
-        o = shift * lat
-        return best, np.array([x[0] + o[0], x[1] + o[1], x[2]]), xy + o, float(shift)
-
     def _walls_now(self) -> tuple[WallMap, dict[int, np.ndarray]]:
         """The walls to register against, and the building states' shifts: with ``filter.building_moves_walls``,
         each building state's walls moved back by its estimated shift (the shift is the map's error, map less
@@ -187,11 +164,9 @@ class OsmLocalizer:
                 def fn(q, n):
                     return self.track.associate(walls, q, n, sides, cfg.registration)
             res = register(walls, xy, nrm, x[:2], cfg.registration, weights=np.ones(len(xy)), associate_fn=fn)
+            log.associations = res.associations
             if self.track is not None:
                 log.continuity_changed = self.track.changed
-            if cfg.registration.search_lateral_m > 0:
-                res, x, xy, log.search_shift_m = self._side_search(res, walls, x, xy, nrm, fn)
-            log.associations = res.associations
             if not res.ok:
                 log.reason = "no walls in range" if res.associations == 0 else res.reason
             else:
@@ -222,8 +197,6 @@ class OsmLocalizer:
                         log.buildings_restored = len(back)
                         self.ekf.add_buildings(res.buildings, back)
                         self._seen.update((int(b), self._scan) for b in res.buildings)
-                    if log.search_shift_m:  # the prediction was off by about the shift: widen it that way first
-                        self.ekf.widen(se2.rot(x[2])[:, 1], log.search_shift_m**2)
                     applied = self.ekf.update(z, Rm, *bld)
                     log.registered, log.odometry_only = True, False
                     log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in applied[:3])

@@ -104,7 +104,6 @@ class RegistrationResult:
     observable: int = 0
     associations: int = 0
     rmse_m: float = float("nan")
-    support: float = 0.0  # sum of the final association's robust weights: how many points fit, softly counted
     association: Association | None = None
     reason: str = ""
     buildings: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -228,7 +227,6 @@ def register(
         observable=int(keep.sum()),
         associations=len(a),
         rmse_m=float(np.sqrt(np.sum(w * r**2) / max(np.sum(w), 1e-12))),
-        support=float(np.sum(robust_weights(r, cfg.loss, cfg.loss_scale_m))),
         association=a,
         buildings=ids,
         sensitivity=sens,
