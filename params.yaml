@@ -547,8 +547,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
       {features: peaks, odometry: cfear3, continuity: false,                   # EKF with Radar-OSM's own noise (SPEC
        filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # §5): Q = diag(0.4 m^2, 0.17 m^2,
                 heading_bias_sigma_rad_m: 0.0, q_longitudinal_m2: 0.4,         # 0.017 rad^2), sigma 0.8 m,
-                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8,   # heading sigma 0.1 rad
-                sigma_yaw_rad: 0.1}}
+                q_lateral_m2: 0.17, q_yaw_rad2: 0.017, sigma_lateral_m: 0.8,   # heading sigma 0.1 rad, no
+                sigma_yaw_rad: 0.1, normal_yaw_sigma_rad: 0.0}}                # heading from the normals
     semantic_data: {features: semantic, odometry: cfear3, continuity: true}    # paper: semantic points + continuity
     semantic_odometry: {features: semantic, odometry: only_building_imu, continuity: true}  # + semantic odometry
     semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's
@@ -671,6 +671,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # (8 maps) 0.5053/0.4823/0.4555/0.4496/0.4506, purpose-made (4 maps) 0.6687/0.6282/0.5913/
                              # 0.5906/0.5923 m, pooled 1:2 best at 0.2; 0.1/0.2 on the seven held-out drives (seeds
                              # 103-109): 0.6510/0.6417 and 0.6605/0.6533 m (docs/localization.md, stop 35)
+    normal_yaw_sigma_rad: 0.05 # each registration also measures the heading from its points' normals against their
+                             # walls' (the median turn, our addition), this sigma (rad) added to its standard error: a
+                             # misplaced outline is moved, not turned, so the walls' directions hold where their
+                             # positions mislead; 0: off. Stop 37, held-out drives only (--score plain, 4 map variants,
+                             # 4 maps) 0/0.02/0.05/0.1: seeds 111-114 0.6285/0.6008/0.5547/0.5690, seeds 115-118
+                             # 0.5507/0.5766/0.5374/0.5318 m, pooled 0.5896/0.5887/0.5461/0.5504: 0.05
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our

@@ -217,9 +217,11 @@ def test_hong_as_published_keeps_radar_osms_noise_whatever_our_filter_is():
     from stages.common import load_params
 
     published = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0, "q_longitudinal_m2": 0.4,
-                 "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017, "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1}
+                 "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017, "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1,
+                 "normal_yaw_sigma_rad": 0.0}  # Radar-OSM measures no heading from the normals
     ours = load_params(Path(__file__).resolve().parents[1] / "params.yaml").localization
-    other = {**ours.filter.model_dump(), "sigma_yaw_rad": 0.3, "sigma_lateral_m": 2.0, "q_yaw_rad2": 1e-6}
+    other = {**ours.filter.model_dump(), "sigma_yaw_rad": 0.3, "sigma_lateral_m": 2.0, "q_yaw_rad2": 1e-6,
+             "normal_yaw_sigma_rad": 0.05}
     for loc in (ours, LocalizationParams.model_validate({"filter": other})):  # params.yaml; the code's definitions
         f = loc.filter.for_variant(loc.definitions["hong_radar_osm"])
         assert {k: getattr(f, k) for k in published} == published
@@ -521,3 +523,64 @@ def test_registering_against_moved_walls_changes_where_not_what_the_filter_measu
         assert runs[moves][1][1] > 0.05  # the misplaced building's state has learnt part of its 1 m
     assert runs[True][0] == pytest.approx(runs[False][0], abs=2e-3)
     assert np.allclose(runs[True][1], runs[False][1], atol=5e-3)
+
+
+def test_the_normals_measure_the_heading_where_moved_outlines_turn_the_fit():
+    from pipeline.odometry import se2
+
+    rng = np.random.default_rng(4)
+    rings = street(200)
+    true = np.array([100.0, 0.0, 0.0])
+    sp = surface_points(sample_points(walls_from_rings(rings), true, rng), SurfaceParams())
+    # the map's outlines moved in a twist (ahead north and behind south moved out, the others in), none turned
+    twisted = [r + [0.0, 1.5 * np.sign(r[:-1, 0].mean() - 100) * np.sign(r[:-1, 1].mean())] for r in rings]
+    for yaw_err in (0.0, 0.03):
+        x = true + [0.0, 0.0, yaw_err]
+        R = se2.rot(x[2])
+        xy, nrm = sp.xy @ R.T + x[:2], sp.normal @ R.T
+        straight = register(walls_from_rings(rings), xy, nrm, x[:2], RegistrationParams(loss_scale_m=5.0))
+        res = register(walls_from_rings(twisted), xy, nrm, x[:2], RegistrationParams(loss_scale_m=5.0))
+        assert abs(res.delta[2] - straight.delta[2]) > 1e-3  # the moved outlines turn the point fit ...
+        assert res.delta[2] + res.normal_dyaw_rad == pytest.approx(-yaw_err, abs=3e-4)  # ... not the normals
+        assert 0 < res.normal_dyaw_se_rad < 0.02
+
+
+def _stand_with_a_wrong_heading(normal_sigma: float) -> float:
+    """A vehicle standing in a street while the filter starts 0.05 rad off in heading and the registration's own
+    heading is all but ignored (sigma_yaw_rad 3): the final heading error, rad."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    walls = walls_from_rings(street(length=200.0))
+    truth = np.array([100.0, 0.0, 0.0])
+    p = LocalizationParams.model_validate({"filter": {
+        "init_sigma_rad": 0.1, "q_longitudinal_m2": 1e-4, "q_lateral_m2": 1e-4, "q_yaw_rad2": 1e-8,
+        "sigma_yaw_rad": 3.0, "normal_yaw_sigma_rad": normal_sigma}})
+    loc = OsmLocalizer(walls, p, LocalizationVariant(features="peaks", odometry="cfear3"), truth + [0.0, 0.0, 0.05])
+    rng = np.random.default_rng(9)
+    for i in range(10):
+        x, row = loc.step(250_000 * i, truth, sample_points(walls, truth, rng, spacing=1.0))
+        assert row.registered and (row.normal_dyaw_rad != 0) == (normal_sigma > 0)
+    return abs(float(x[2]))
+
+
+def test_the_normals_heading_corrects_a_filter_the_point_fit_cannot_turn():
+    assert _stand_with_a_wrong_heading(0.0) > 0.04
+    assert _stand_with_a_wrong_heading(0.02) < 0.005
+
+
+def test_ekf_heading_update_equals_the_general_update_with_a_heading_row():
+    rng = np.random.default_rng(2)
+    cfg = FilterParams(offset_init_sigma_m=2.0, building_sigma_m=1.0)
+    a = PoseEkf(np.array([1.0, 2.0, 0.3]), cfg)
+    a.add_buildings([4, 7])
+    A = rng.normal(size=(a.P.shape[0],) * 2)
+    a.P = A @ A.T * 0.01 + np.eye(len(a.s)) * 0.1
+    a.s = a.s + rng.normal(0, 0.1, len(a.s))
+    P, s = a.P.copy(), a.s.copy()
+    a.update_yaw(0.35, 0.02**2)
+    H = np.zeros((1, len(s)))
+    H[0, 2] = 1.0
+    K = P @ H.T / (H @ P @ H.T + 0.02**2)
+    assert np.allclose(a.s, s + (K * (0.35 - s[2])).ravel())
+    assert np.allclose(a.P, (np.eye(len(s)) - K @ H) @ P)

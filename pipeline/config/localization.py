@@ -71,6 +71,10 @@ class FilterParams(Section):
         "this many metres driven, as an odometry's drift is (our addition); 0: per q_period_s (Radar-OSM)")
     sigma_lateral_m: float = Field(0.8, gt=0, description="measurement sigma floor, position (Radar-OSM lateral)")
     sigma_yaw_rad: float = Field(0.1, gt=0, description="measurement sigma floor, heading (Radar-OSM)")
+    normal_yaw_sigma_rad: float = Field(
+        0.0, ge=0, description="> 0: each registration also measures the heading from its points' normals against "
+        "their walls' (the median turn; our addition), with this sigma added to its standard error: a misplaced "
+        "outline is moved, not turned, so the walls' directions hold where their positions mislead; 0: off")
     init_sigma_m: float = Field(0.5, gt=0, description="initial position sigma (first INS pose)")
     init_sigma_rad: float = Field(0.02, gt=0)
     gate_m: float = Field(3.0, gt=0, description="registration correction larger than this is rejected")
@@ -148,7 +152,8 @@ def _default_definitions() -> dict[str, LocalizationVariant]:
     # Radar-OSM's EKF: the pose alone (no offset, building or heading-bias state)
     pose_only = {"offset_init_sigma_m": 0.0, "building_sigma_m": 0.0, "heading_bias_sigma_rad_m": 0.0}
     published = {**pose_only, "q_longitudinal_m2": 0.4, "q_lateral_m2": 0.17, "q_yaw_rad2": 0.017,
-                 "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1}  # ... with Radar-OSM's own noise
+                 "sigma_lateral_m": 0.8, "sigma_yaw_rad": 0.1,  # ... with Radar-OSM's own noise and measurements
+                 "normal_yaw_sigma_rad": 0.0}
     rows = [("odometry_only", "none", "cfear3", False, {}), ("hong", "peaks", "cfear3", False, {}),
             ("hong_continuity", "peaks", "cfear3", True, {}), ("hong_pose_only", "peaks", "cfear3", False, pose_only),
             ("hong_pose_only_continuity", "peaks", "cfear3", True, pose_only),

@@ -172,6 +172,19 @@ class PoseEkf:
         y[2] = se2.wrap(y[2])
         return y
 
+    def update_yaw(self, z: float, var: float) -> float:
+        """Correct with a measurement ``z`` of the heading alone, variance ``var`` (a building's shift or the map's
+        offset does not turn it). Returns the applied heading correction."""
+        y = se2.wrap(float(z) - self.s[2])
+        Pc = self.P[:, 2].copy()
+        S = Pc[2] + var
+        K = Pc / S
+        self.s = self.s + K * y
+        self.s[2] = se2.wrap(self.s[2])
+        P = self.P - np.outer(K, Pc)
+        self.P = 0.5 * (P + P.T)
+        return float(K[2] * y)
+
     def update(self, z: np.ndarray, R: np.ndarray, buildings=None, sensitivity=None) -> np.ndarray:
         """Correct with a measurement ``z`` of the map pose, covariance ``R``; ``buildings`` [B] and their
         ``sensitivity`` [B, 3, 2] (those in the state) add their outline shifts to the prediction. Returns the

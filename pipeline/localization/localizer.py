@@ -82,6 +82,7 @@ class ScanLog:
     offset_y_m: float = 0.0
     building_states: int = 0
     buildings_restored: int = 0  # buildings that came back into the state with their stored shift (building_store)
+    normal_dyaw_rad: float = 0.0  # heading correction from the normals (filter.normal_yaw_sigma_rad); 0: none
 
 
 class OsmLocalizer:
@@ -198,6 +199,11 @@ class OsmLocalizer:
                         self.ekf.add_buildings(res.buildings, back)
                         self._seen.update((int(b), self._scan) for b in res.buildings)
                     applied = self.ekf.update(z, Rm, *bld)
+                    if f.normal_yaw_sigma_rad > 0 and np.isfinite(res.normal_dyaw_se_rad):
+                        zy = x[2] + d[2] + res.normal_dyaw_rad  # the heading at which the normals meet their walls'
+                        if abs(se2.wrap(zy - self.ekf.x[2])) <= f.gate_rad:
+                            log.normal_dyaw_rad = self.ekf.update_yaw(
+                                zy, res.normal_dyaw_se_rad**2 + f.normal_yaw_sigma_rad**2)
                     log.registered, log.odometry_only = True, False
                     log.corr_dx_m, log.corr_dy_m, log.corr_dyaw_rad = (float(v) for v in applied[:3])
                     sd = np.sqrt(np.minimum(np.diag(Rm), 1e12))

@@ -104,6 +104,8 @@ class RegistrationResult:
     observable: int = 0
     associations: int = 0
     rmse_m: float = float("nan")
+    normal_dyaw_rad: float = 0.0  # median rotation from the points' normals (after delta) to their walls' normals
+    normal_dyaw_se_rad: float = float("inf")  # its standard error: 1.4826 MAD / sqrt(associations)
     association: Association | None = None
     reason: str = ""
     buildings: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -220,6 +222,13 @@ def register(
     Hp = _pseudo_inverse(ev, V, keep, scale)
     ids, sens = building_sensitivity(walls.building[a.wall], _jacobian(p, centre, wn, delta), wn, w, Hp)
     cov = _from_eig(V, np.where(keep, cfg.point_sigma_m**2 / np.where(keep, ev, 1.0), UNOBSERVED), scale)
+    # the heading the walls' directions give, apart from where they stand: a map's misplaced outline is moved,
+    # not turned (offsets, roof traces), so its normals keep their direction where its position misleads
+    c, s = np.cos(delta[2]), np.sin(delta[2])
+    sn = normal[a.point] @ np.array([[c, s], [-s, c]])
+    ang = np.arctan2(sn[:, 0] * wn[:, 1] - sn[:, 1] * wn[:, 0], np.sum(sn * wn, axis=1))
+    med = float(np.median(ang))
+    se = 1.4826 * float(np.median(np.abs(ang - med))) / np.sqrt(len(ang))
     return RegistrationResult(
         True,
         delta=delta,
@@ -227,6 +236,8 @@ def register(
         observable=int(keep.sum()),
         associations=len(a),
         rmse_m=float(np.sqrt(np.sum(w * r**2) / max(np.sum(w), 1e-12))),
+        normal_dyaw_rad=med,
+        normal_dyaw_se_rad=se,
         association=a,
         buildings=ids,
         sensitivity=sens,
