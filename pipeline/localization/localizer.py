@@ -199,7 +199,7 @@ class OsmLocalizer:
                         self.ekf.add_buildings(res.buildings, back)
                         self._seen.update((int(b), self._scan) for b in res.buildings)
                     applied = self.ekf.update(z, Rm, *bld)
-                    if f.normal_yaw_sigma_rad > 0 and np.isfinite(res.normal_dyaw_se_rad):
+                    if f.normal_yaw_sigma_rad > 0:
                         zy = x[2] + d[2] + res.normal_dyaw_rad  # the heading at which the normals meet their walls'
                         if abs(se2.wrap(zy - self.ekf.x[2])) <= f.gate_rad:
                             log.normal_dyaw_rad = self.ekf.update_yaw(

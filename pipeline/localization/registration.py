@@ -17,6 +17,7 @@ import numpy as np
 
 from pipeline.config.localization import RegistrationParams
 from pipeline.localization.walls import WallMap
+from pipeline.odometry import se2
 
 
 @dataclass
@@ -186,8 +187,7 @@ def register(
     H = np.zeros((3, 3))
     for _ in range(cfg.rounds):
         cur = apply_delta(xy, centre, delta)
-        c, s = np.cos(delta[2]), np.sin(delta[2])
-        nrm = normal @ np.array([[c, s], [-s, c]])  # rotated normals
+        nrm = normal @ se2.rot(delta[2]).T  # rotated normals
         if associate_fn is None:
             a = associate(walls, cur, nrm, cfg)
             aw = np.ones(len(a))
@@ -224,8 +224,7 @@ def register(
     cov = _from_eig(V, np.where(keep, cfg.point_sigma_m**2 / np.where(keep, ev, 1.0), UNOBSERVED), scale)
     # the heading the walls' directions give, apart from where they stand: a map's misplaced outline is moved,
     # not turned (offsets, roof traces), so its normals keep their direction where its position misleads
-    c, s = np.cos(delta[2]), np.sin(delta[2])
-    sn = normal[a.point] @ np.array([[c, s], [-s, c]])
+    sn = normal[a.point] @ se2.rot(delta[2]).T
     ang = np.arctan2(sn[:, 0] * wn[:, 1] - sn[:, 1] * wn[:, 0], np.sum(sn * wn, axis=1))
     med = float(np.median(ang))
     se = 1.4826 * float(np.median(np.abs(ang - med))) / np.sqrt(len(ang))
