@@ -174,6 +174,24 @@ def target_counts(runs: dict[str, list], dead: list) -> list[str]:
     return lines
 
 
+def bounded_together(runs: dict[str, list]) -> str:
+    """How the unbounded runs fall on the drive-maps: the number of drive-maps on which 0, 1, .., all of the
+    variants are unbounded (``runs`` as ``target_counts``'). Where the map's flaws decide boundedness, the
+    counts pile up at 0 and at all; where a variant's own filter drifts, at 1."""
+    rs = list(runs.values())
+    unbounded = np.array([[r.p95_second_half_m > BOUNDED_RATIO * r.p95_first_half_m for r in v] for v in rs])
+    counts = np.bincount(unbounded.sum(axis=0), minlength=len(rs) + 1)
+    return (f"unbounded together: drive-maps with 0..{len(rs)} of the {len(rs)} variants unbounded "
+            + " / ".join(str(int(c)) for c in counts))
+
+
+def error_by_tenth(errors: list[np.ndarray]) -> str:
+    """The mean over a variant's runs of the mean error in each tenth of the drive (``errors``: the per-scan
+    2-D errors of each run): flat from some tenth on is a bounded error, growing is drift."""
+    tenths = np.array([[part.mean() for part in np.array_split(e, 10)] for e in errors])
+    return " ".join(f"{x:.2f}" for x in tenths.mean(axis=0)) + " m"
+
+
 def add_drive_args(ap: argparse.ArgumentParser) -> None:
     """``--raw-dir`` / ``--sequences``: purpose-made drives in place of ``data.val`` (see :func:`drives_of`)."""
     ap.add_argument("--raw-dir", type=Path, default=None,
@@ -239,6 +257,7 @@ def make_inputs(base: dict, p, seqs: list[str], d: str, odometries: list[str], m
 
 
 def main(argv: list[str] | None = None) -> dict:
+    from pipeline.metrics.localization import summarize
     from stages.build_map import main as build_map
     from stages.localize_osm import main as localize_osm
 
@@ -297,6 +316,7 @@ def main(argv: list[str] | None = None) -> dict:
                 section, name = key.split(".")
                 r["localization"][section][name] = value
             errors, runs_of, dead = [], {v: [] for v in variants}, []
+            tenths = {v: [] for v in variants}  # per-scan errors of each run, for error_by_tenth
             label = ", ".join(f"{k}={v}" for k, v in setting.items())
             print(f"    {label}", flush=True)
             for k in range(len(maps)):
@@ -307,7 +327,10 @@ def main(argv: list[str] | None = None) -> dict:
                 for s in seqs:
                     with quiet_stages(f"localize_osm on {s}, map {k}"):
                         localize_osm(sequence=s, variant=r["localization"]["variants"], params=pfile)
-                    row = {v: drive_errors(p, s, Path(out) / v / f"{s}.txt") for v in variants}
+                    scan = {v: drive_scan_errors(p, s, Path(out) / v / f"{s}.txt") for v in variants}
+                    row = {v: summarize(e) for v, e in scan.items()}
+                    for v, e in scan.items():
+                        tenths[v].append(e["error_m"])
                     dead.append(drive_errors(p, s, Path(out) / "odometry_only" / f"{s}.txt"))
                     for v, e in row.items():
                         runs_of[v].append(e)
@@ -316,6 +339,9 @@ def main(argv: list[str] | None = None) -> dict:
                           + "  ".join(f"{v} {e.mean_error_m:.4f} / {e.offset_removed_mean_m:.4f} m"
                                       for v, e in row.items()), flush=True)
             print("\n".join(f"      targets, {t}" for t in target_counts(runs_of, dead)), flush=True)
+            print(f"      targets, {bounded_together(runs_of)}", flush=True)
+            print("\n".join(f"      mean error by tenth of the drive, {v}: {error_by_tenth(e)}"
+                             for v, e in tenths.items()), flush=True)
             return -float(np.mean(errors))
 
         best, final = coordinate_search(start, grids, score, rounds=args.rounds, bounds=BOUNDS,

@@ -280,6 +280,28 @@ def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_o
     assert lines == ["hong: end below dead reckoning 1/2, bounded 1/2 (p95 2nd/1st half median 1.38x, max 1.50x)"]
 
 
+def test_tune_localizations_bounded_together_counts_the_variants_unbounded_on_each_drive_map():
+    from pipeline.metrics.localization import LocError
+
+    def run(first, second):
+        return LocError(mean_error_m=1.0, median_error_m=1.0, p95_error_m=1.0, max_error_m=1.0, end_error_m=1.0,
+                        lateral_rmse_m=1.0, longitudinal_rmse_m=1.0, yaw_rmse_deg=1.0, p95_first_half_m=first,
+                        p95_second_half_m=second, offset_removed_mean_m=1.0, scans=10)
+
+    # three drive-maps: both bounded (1.25x is bounded), both unbounded, only the second variant unbounded
+    runs = {"hong": [run(1.0, 1.25), run(1.0, 2.0), run(1.0, 1.0)], "semantic_data": [run(1.0, 1.0), run(1.0, 1.3),
+                                                                                        run(1.0, 1.26)]}
+    line = _script("tune_localization").bounded_together(runs)
+    assert line == "unbounded together: drive-maps with 0..2 of the 2 variants unbounded 1 / 1 / 1"
+
+
+def test_tune_localizations_error_by_tenth_averages_each_tenth_over_the_runs():
+    mod = _script("tune_localization")
+    # run 1: 20 scans, error = its tenth (two scans each); run 2: 10 scans of 1 m
+    line = mod.error_by_tenth([np.repeat(np.arange(10.0), 2), np.ones(10)])
+    assert line == " ".join(f"{(k + 1) / 2:.2f}" for k in range(10)) + " m"
+
+
 def test_every_localization_grid_key_is_a_setting_of_params_yaml():
     """The tuner starts from params.yaml's value of each key it searches: a key in its grid that params.yaml
     lacks fails only after the inputs are made, minutes in."""
