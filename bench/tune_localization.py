@@ -23,6 +23,9 @@ lies on an edge. Neither the training nor the test drives are touched.
 Beside the score, each setting prints the issue's other per-drive targets on these drives: per variant, in
 how many drive-maps it ends nearer the truth than dead reckoning (``odometry_only``, run alongside) and
 in how many its error stays bounded (the second half's p95 at most 1.25 times the first half's).
+It also prints on how many drive-maps 0, 1, .., all of the variants are unbounded together (the map's flaws
+decide boundedness when the counts pile up at 0 and at all), and each variant's mean error by tenth of the drive
+(drift grows; a bounded error goes flat).
 
 On a map whose outlines are displaced per building (the default synthetic map's roof traces) the score of a
 single drive and map moves by a metre between neighbouring settings: which walls the filter locks onto
