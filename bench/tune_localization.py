@@ -162,6 +162,12 @@ def inputs_of(p, variants: list[str]) -> tuple[list[str], bool]:
 BOUNDED_RATIO = 1.25  # issue 11: p95 of a drive's second half at most this times the first half's
 
 
+def bounded(r) -> bool:
+    """Issue 11's bounded target for one run (a ``LocError``): its second half's p95 at most ``BOUNDED_RATIO``
+    times its first half's."""
+    return r.p95_second_half_m / r.p95_first_half_m <= BOUNDED_RATIO
+
+
 def target_counts(runs: dict[str, list], dead: list) -> list[str]:
     """Issue 11's two per-drive targets besides the mean error, counted over the drive-maps of one setting:
     how many of a variant's runs (``LocError`` per drive and map, in the order of ``dead``, dead reckoning's
@@ -171,8 +177,8 @@ def target_counts(runs: dict[str, list], dead: list) -> list[str]:
     for v, rs in runs.items():
         below = sum(r.end_error_m < o.end_error_m for r, o in zip(rs, dead, strict=True))
         ratio = [r.p95_second_half_m / r.p95_first_half_m for r in rs]
-        bounded = sum(x <= BOUNDED_RATIO for x in ratio)
-        lines.append(f"{v}: end below dead reckoning {below}/{len(rs)}, bounded {bounded}/{len(rs)} "
+        n_bounded = sum(bounded(r) for r in rs)
+        lines.append(f"{v}: end below dead reckoning {below}/{len(rs)}, bounded {n_bounded}/{len(rs)} "
                      f"(p95 2nd/1st half median {np.median(ratio):.2f}x, max {max(ratio):.2f}x)")
     return lines
 
@@ -182,7 +188,7 @@ def bounded_together(runs: dict[str, list]) -> str:
     variants are unbounded (``runs`` as ``target_counts``'). Where the map's flaws decide boundedness, the
     counts pile up at 0 and at all; where a variant's own filter drifts, at 1."""
     rs = list(runs.values())
-    unbounded = np.array([[r.p95_second_half_m > BOUNDED_RATIO * r.p95_first_half_m for r in v] for v in rs])
+    unbounded = np.array([[not bounded(r) for r in v] for v in rs])
     counts = np.bincount(unbounded.sum(axis=0), minlength=len(rs) + 1)
     return (f"unbounded together: drive-maps with 0..{len(rs)} of the {len(rs)} variants unbounded "
             + " / ".join(str(int(c)) for c in counts))

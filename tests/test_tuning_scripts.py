@@ -266,14 +266,17 @@ def test_class_threshold_sweep_counts_iou_at_every_threshold(val_project):
     assert np.allclose(iou[:, 2], share) and np.all(iou[:, :2] == 0)
 
 
-def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_on_the_same_drive():
+def _loc_error(end: float = 1.0, first: float = 1.0, second: float = 1.0):
+    """A ``LocError`` of 1 m everywhere but its end error and its halves' p95."""
     from pipeline.metrics.localization import LocError
 
-    def run(end, first, second):
-        return LocError(mean_error_m=1.0, median_error_m=1.0, p95_error_m=1.0, max_error_m=1.0, end_error_m=end,
-                        lateral_rmse_m=1.0, longitudinal_rmse_m=1.0, yaw_rmse_deg=1.0, p95_first_half_m=first,
-                        p95_second_half_m=second, offset_removed_mean_m=1.0, scans=10)
+    return LocError(mean_error_m=1.0, median_error_m=1.0, p95_error_m=1.0, max_error_m=1.0, end_error_m=end,
+                    lateral_rmse_m=1.0, longitudinal_rmse_m=1.0, yaw_rmse_deg=1.0, p95_first_half_m=first,
+                    p95_second_half_m=second, offset_removed_mean_m=1.0, scans=10)
 
+
+def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_on_the_same_drive():
+    run = _loc_error
     dead = [run(5.0, 1.0, 6.0), run(2.0, 1.0, 6.0)]
     lines = _script("tune_localization").target_counts({"hong": [run(1.0, 1.0, 1.25), run(3.0, 2.0, 3.0)]}, dead)
     # the first run ends nearer than dead reckoning and is bounded (1.25x); the second ends further, 1.5x
@@ -281,12 +284,8 @@ def test_tune_localizations_target_counts_compare_each_run_with_dead_reckoning_o
 
 
 def test_tune_localizations_bounded_together_counts_the_variants_unbounded_on_each_drive_map():
-    from pipeline.metrics.localization import LocError
-
     def run(first, second):
-        return LocError(mean_error_m=1.0, median_error_m=1.0, p95_error_m=1.0, max_error_m=1.0, end_error_m=1.0,
-                        lateral_rmse_m=1.0, longitudinal_rmse_m=1.0, yaw_rmse_deg=1.0, p95_first_half_m=first,
-                        p95_second_half_m=second, offset_removed_mean_m=1.0, scans=10)
+        return _loc_error(first=first, second=second)
 
     # three drive-maps: both bounded (1.25x is bounded), both unbounded, only the second variant unbounded
     runs = {"hong": [run(1.0, 1.25), run(1.0, 2.0), run(1.0, 1.0)], "semantic_data": [run(1.0, 1.0), run(1.0, 1.3),
