@@ -3,6 +3,7 @@ stages:
   simulate:
     cmd: python -m stages.simulate --params params.yaml --out ${data.raw_dir}
     deps:
+      - stages/cpu_pins.py   # the CPU code paths (every stage)
       - pipeline/sim
       - pipeline/io
       - stages/simulate.py
@@ -18,6 +19,7 @@ stages:
     # the thousands of scan files (so `dvc status` walks the raw data once, not once per stage)
     cmd: python -m stages.index_raw
     deps:
+      - stages/cpu_pins.py
       - stages/index_raw.py
       - pipeline/manifest.py
       - ${data.raw_dir}
@@ -33,6 +35,7 @@ stages:
     do:
       cmd: python -m stages.segment_ground --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/segment_ground.py
         - pipeline/lidar/ground.py
         - pipeline/lidar/fov.py
@@ -52,6 +55,7 @@ stages:
     do:
       cmd: python -m stages.label_lidar --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/label_lidar.py
         - pipeline/lidar/segmenters
         - pipeline/lidar/shape.py
@@ -73,6 +77,7 @@ stages:
     do:
       cmd: python -m stages.refine_labels --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/refine_labels.py
         - pipeline/lidar/refine.py
         - ${data.work_dir}/manifest/${item}/lidar.json
@@ -90,6 +95,7 @@ stages:
   evaluate_labels:
     cmd: python -m stages.evaluate_labels
     deps:
+      - stages/cpu_pins.py
       - stages/evaluate_labels.py
       - pipeline/lidar/metrics.py
       - pipeline/lidar/bev.py
@@ -113,6 +119,7 @@ stages:
     do:
       cmd: python -m stages.render_bev --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/render_bev.py
         - pipeline/radarseg/bev.py
         - pipeline/radarseg/se3.py
@@ -145,6 +152,7 @@ stages:
   train:
     cmd: python -m stages.train
     deps:
+      - stages/cpu_pins.py
       - stages/train.py
       - pipeline/radarseg/train.py
       - pipeline/radarseg/unet.py
@@ -168,6 +176,7 @@ stages:
     do:
       cmd: python -m stages.segment_radar --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/segment_radar.py
         - pipeline/radarseg/segment.py
         - pipeline/radarseg/sliding.py
@@ -184,6 +193,7 @@ stages:
   evaluate_segmentation:
     cmd: python -m stages.evaluate_segmentation
     deps:
+      - stages/cpu_pins.py
       - stages/evaluate_segmentation.py
       - pipeline/radarseg/evaluate.py
       - pipeline/radarseg/metrics.py
@@ -206,6 +216,7 @@ stages:
     do:
       cmd: python -m stages.run_odometry --sequence ${item} --variants raw
       deps:
+        - stages/cpu_pins.py
         - stages/run_odometry.py
         - pipeline/odometry
         - pipeline/io
@@ -230,6 +241,7 @@ stages:
     do:
       cmd: python -m stages.run_odometry --sequence ${item} --variants semantic
       deps:
+        - stages/cpu_pins.py
         - stages/run_odometry.py
         - pipeline/odometry
         - pipeline/io
@@ -259,6 +271,7 @@ stages:
   evaluate_odometry:
     cmd: python -m stages.evaluate_odometry
     deps:
+      - stages/cpu_pins.py
       - stages/evaluate_odometry.py
       - pipeline/metrics
       - pipeline/io
@@ -287,6 +300,7 @@ stages:
     do:
       cmd: python -m stages.build_map --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/build_map.py
         - pipeline/localization/map.py
         - pipeline/localization/walls.py
@@ -305,6 +319,7 @@ stages:
     do:
       cmd: python -m stages.localize_osm --sequence ${item}
       deps:
+        - stages/cpu_pins.py
         - stages/localize_osm.py
         - pipeline/localization
         - pipeline/io
@@ -351,6 +366,7 @@ stages:
   evaluate_localization:
     cmd: python -m stages.evaluate_localization
     deps:
+      - stages/cpu_pins.py
       - stages/evaluate_localization.py
       - pipeline/metrics
       - pipeline/io
@@ -379,6 +395,7 @@ stages:
     # the last stage: headline metrics (git-tracked, what `dvc exp show` compares) and the paper's tables
     cmd: python -m stages.report
     deps:
+      - stages/cpu_pins.py
       - stages/report.py
       - pipeline/report
       - ${evaluate_labels.metrics}

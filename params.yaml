@@ -400,7 +400,9 @@ train:
   focal_gamma: 2.0           # focal loss exponent
   val_fraction: 0.15         # only while data.val is empty: last fraction of each training sequence validates
   val_scans: 8               # validation scans per epoch (evenly spaced)
-  threads: 0                 # torch threads per process; 0 = cores / processes
+  threads: 2                 # torch threads of the training process: a result setting, since the threads split
+                             # the convolutions' sums (1 and 2 threads train other weights). 0 = the machine's cores,
+                             # whose model then depends on the machine (README "Reproducible on other machines")
   foreground_fraction: 0.5   # share of windows placed around a labelled bin (class-balanced; the rest uniform)
   lr_schedule: cosine        # constant | cosine (decay to lr / 100 over all steps; needed with the higher lr)
   warmup_steps: 50           # linear learning-rate warm-up steps
@@ -409,8 +411,9 @@ segment_radar:
   window_bins: 424           # sliding window along range (pooled bins), over the whole range (840 = 2 windows)
   overlap: 0.02              # fraction of each window shared with the next (blended; 8 bins at 424)
   batch: 8                   # windows per forward pass
-  threads: 0                 # torch threads per process (compute.workers processes, one shard of 16 scans per task);
-                             # 0 = cores / processes. Results do not depend on either (a test checks)
+  threads: 1                 # torch threads per process (compute.workers processes, one shard of 16 scans per task).
+                             # With 1 the masks do not depend on the number of processes (a test checks); more threads
+                             # split the convolutions' sums and change the probabilities' last bits. 0 = cores / processes
   precision: float32         # float32 (as trained; TorchScript-frozen) | bfloat16 (CPU autocast: faster on CPUs with
                              # bf16 units, probabilities change by a few thousandths; bench/bench_radarseg.py)
   compress_level: 1          # zstd level of radar_seg.zarr

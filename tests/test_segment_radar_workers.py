@@ -19,7 +19,7 @@ def _project(d: Path, workers: int) -> Path:
     params["data"].update(raw_dir=str(d.parent / "data/raw"), work_dir=str(d / "work"), sequences=[SEQ],
                           train=[], val=[], test=[SEQ])
     params["compute"]["workers"] = workers
-    params["segment_radar"].update(window_bins=64)  # threads 0 (the default): cores / processes
+    params["segment_radar"].update(window_bins=64)  # threads 1 (the default) per process
     d.mkdir(parents=True)
     (d / "params.yaml").write_text(yaml.safe_dump(params))
     return d / "params.yaml"

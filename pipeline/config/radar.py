@@ -97,7 +97,8 @@ class TrainParams(Section):
         0.15, ge=0, lt=1, description="last fraction of each training sequence held out"
     )
     val_scans: int = Field(8, ge=1, description="validation scans evaluated per epoch (evenly spaced)")
-    threads: int = Field(0, ge=0, description="torch threads per process; 0 = cores / processes")
+    threads: int = Field(2, ge=0, description="torch threads of the training process (a result setting: the threads "
+                         "split the convolutions' sums); 0 = cores / processes, a model that depends on the machine")
     foreground_fraction: float = Field(
         0.0, ge=0, le=1, description="share of windows placed around a labelled bin (class-balanced)"
     )
@@ -148,8 +149,8 @@ class SegmentRadarParams(Section):
         },
         description="masked radar image name -> classes whose bins are kept",
     )
-    threads: int = Field(0, ge=0, description="torch threads per process (compute.workers processes); "
-                         "0 = cores / processes")
+    threads: int = Field(1, ge=0, description="torch threads per process (compute.workers processes); 1: masks "
+                         "independent of the number of processes; 0 = cores / processes")
     precision: Literal["float32", "bfloat16"] = Field(
         "float32", description="network arithmetic: float32 as trained, or bfloat16 (CPU autocast; faster on CPUs "
         "with bf16 units, probabilities change by a few thousandths)")

@@ -1,0 +1,41 @@
+"""CPU code paths pinned for every stage process, so that the same params give the same bytes on every x86-64
+machine.
+
+numpy, OpenBLAS and torch pick their kernels from the machine's instruction set at run time, and their AVX-512
+kernels round differently from their AVX2 ones: without the pins a synthetic sequence written on an AVX-512
+machine differed from the one an AVX2 machine wrote, and so did every stage after it (README "Reproducible on
+other machines"). ``stages/__init__.py`` calls ``pin_cpu_paths`` before any stage imports numpy or torch; a
+variable the user has set is left as it is, and worker processes inherit the environment. Every DVC stage
+depends on this file: a changed pin changes results.
+"""
+
+import os
+
+#: environment variable -> value: the AVX2 code paths of each library on every x86-64 machine that has AVX2
+CPU_PINS = {
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",  # numpy's dispatched AVX-512 kernels (sin, exp, ...)
+    "ONEDNN_MAX_CPU_ISA": "AVX2",  # torch's oneDNN convolutions
+    "ATEN_CPU_CAPABILITY": "avx2",  # torch's own vectorised kernels
+}
+
+
+def _has_avx2() -> bool:
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line for line in f if line.startswith("flags")), "").split()
+    except OSError:
+        return False
+    return "avx2" in flags and "fma" in flags
+
+
+def pin_cpu_paths() -> dict[str, str]:
+    """Set every ``CPU_PINS`` variable the environment does not set yet (and OpenBLAS's core type, on a CPU with
+    AVX2 and FMA: forcing it on an older CPU would run instructions it lacks). Returns what it set. Effective only
+    before numpy and torch are imported."""
+    pins = dict(CPU_PINS)
+    if _has_avx2():
+        pins["OPENBLAS_CORETYPE"] = "Haswell"  # OpenBLAS's AVX2 kernels (it would take SkylakeX's on AVX-512)
+    set_now = {k: v for k, v in pins.items() if k not in os.environ}
+    os.environ.update(set_now)
+    return set_now
+
