@@ -19,6 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import stages  # noqa: E402,F401  the stages' CPU code paths, pinned before numpy loads (stages/cpu_pins.py)
+
 DEFAULT = "rain:101,clear:102"  # weather:seed
 NAMES = ("boreas-2024-06-09-10-00", "boreas-2024-06-10-14-00", "boreas-2024-06-11-09-30", "boreas-2024-06-12-16-15")
 

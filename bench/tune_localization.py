@@ -47,13 +47,15 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
+import stages  # noqa: E402,F401  the stages' CPU code paths, pinned before numpy loads (stages/cpu_pins.py)
+
+# isort: split
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 from tuning import add_search_args, coordinate_search, grids_from_args, quiet_stages, val_split  # noqa: E402
 
 from stages.common import load_params  # noqa: E402
