@@ -11,10 +11,15 @@ depends on this file: a changed pin changes results.
 
 import os
 
-#: environment variable -> value: the AVX2 code paths of each library on every x86-64 machine that has AVX2
+#: environment variable -> value: caps that are safe on any CPU (a library takes the lower of the cap and the CPU's)
 CPU_PINS = {
     "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",  # numpy's dispatched AVX-512 kernels (sin, exp, ...)
     "ONEDNN_MAX_CPU_ISA": "AVX2",  # torch's oneDNN convolutions
+}
+#: ... and the ones that force a code path, set only on a CPU with AVX2 and FMA (forced on an older CPU, they would
+#: run instructions it lacks)
+AVX2_PINS = {
+    "OPENBLAS_CORETYPE": "Haswell",  # OpenBLAS's AVX2 kernels (it would take SkylakeX's on AVX-512)
     "ATEN_CPU_CAPABILITY": "avx2",  # torch's own vectorised kernels
 }
 
@@ -29,12 +34,9 @@ def _has_avx2() -> bool:
 
 
 def pin_cpu_paths() -> dict[str, str]:
-    """Set every ``CPU_PINS`` variable the environment does not set yet (and OpenBLAS's core type, on a CPU with
-    AVX2 and FMA: forcing it on an older CPU would run instructions it lacks). Returns what it set. Effective only
-    before numpy and torch are imported."""
-    pins = dict(CPU_PINS)
-    if _has_avx2():
-        pins["OPENBLAS_CORETYPE"] = "Haswell"  # OpenBLAS's AVX2 kernels (it would take SkylakeX's on AVX-512)
+    """Set every ``CPU_PINS`` variable (and ``AVX2_PINS`` on a CPU with AVX2 and FMA) that the environment does not
+    set yet. Returns what it set. Effective only before numpy and torch are imported."""
+    pins = CPU_PINS | (AVX2_PINS if _has_avx2() else {})
     set_now = {k: v for k, v in pins.items() if k not in os.environ}
     os.environ.update(set_now)
     return set_now
