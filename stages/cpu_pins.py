@@ -1,12 +1,11 @@
-"""CPU code paths pinned for every stage process, so that the same params give the same bytes on every x86-64
-machine.
+"""CPU code paths pinned for every stage process: machines with other instruction sets run the same kernels.
 
 numpy, OpenBLAS and torch pick their kernels from the machine's instruction set at run time, and their AVX-512
-kernels round differently from their AVX2 ones: without the pins a synthetic sequence written on an AVX-512
-machine differed from the one an AVX2 machine wrote, and so did every stage after it (README "Reproducible on
-other machines"). ``stages/__init__.py`` calls ``pin_cpu_paths`` before any stage imports numpy or torch; a
-variable the user has set is left as it is, and worker processes inherit the environment. Every DVC stage
-depends on this file: a changed pin changes results.
+kernels round differently from their AVX2 ones: a synthetic sequence written with numpy's AVX-512 kernels differs
+from one written with its AVX2 kernels, and so does every stage after it (README "Reproducible on other
+machines"; that two machines then agree byte for byte is the aim, not shown). ``stages/__init__.py`` calls
+``pin_cpu_paths`` before any stage imports numpy or torch; a variable the user has set is left as it is, and
+worker processes inherit the environment. Every DVC stage depends on this file: a changed pin changes results.
 """
 
 import os
