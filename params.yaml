@@ -558,6 +558,17 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
       {features: semantic, odometry: only_building_imu, continuity: true,      # pose-only EKF: against
        filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # hong_pose_only, the paper's claim
                 heading_bias_sigma_rad_m: 0.0}}
+  deskew:                    # each feature point moved to where it lay at the scan's time (our addition; CFEAR-3 does the
+                             # motion part for odometry). Physics of the sensor, not tuned: a Navtech sweep lasts 0.25 s
+                             # and its chirp couples range and Doppler. On a flawless map, registrations from the INS pose
+                             # on data.val (bench/localization_deskew.py) are off by longitudinal / lateral / heading
+                             # mean +0.133 m / -0.038 m / -0.415 deg, rms 0.466 m / 0.220 m / 0.599 deg without, and
+                             # -0.015 m / -0.015 m / -0.032 deg, rms 0.150 m / 0.121 m / 0.226 deg with both
+    motion: true             # a point measured at its azimuth's time dt after the scan's time is moved by the odometry's
+                             # motion over dt (velocity from the scans before and after, constant over the sweep)
+    doppler_beta_s: 0.049    # a return shows at r - beta * v_r (v_r the radar's velocity along the ray): moved back out
+                             # by beta * v_r. Boreas' Navtech: 0.049 s (utiasASRL steam_icp), = simulate.radar's; 0: off
+                             # (a radar without the coupling, e.g. Oxford's, if its data shows none)
   peaks:                     # per-azimuth peaks; all Radar-OSM's published values (SPEC §5)
     prominence: 10.0         # scipy prominence (raw 0-255), window +-min_spacing_m
     min_spacing_m: 4.0       # no higher bin within this distance on the beam
@@ -582,6 +593,10 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     loss_scale_m: 5.0        # our choice, tuned (below); above the 2 m association gate the Cauchy loss is ~quadratic
                              # (purpose-made drives shaped like the test drives preferred 3 at stop 25; at stop 30's
                              # settings 3/5 tie: data.val 0.5288/0.5304, purpose-made 0.6701/0.6698; docs/localization.md)
+    building_loss_scale_m: 0.0  # > 0: a building-level Cauchy of this scale (our addition): each building's points are
+                             # weighted by 1 / (1 + (|o| / scale)^2), o its outline's best-fitting shift at the step; 0: off.
+                             # Stop 40 (before the deskew; held-out seeds 111-114 / 115-118, 4 maps, --score plain, 4 map
+                             # variants) 0/0.5/1: 0.5548/0.5626/0.5584 and 0.5374/0.5422/0.5379 m, bounded 92/82/90 of 128
     rounds: 5                # re-association rounds (our choice, not tuned)
     iterations: 3            # Gauss-Newton steps per round (our choice, not tuned)
     min_associations: 6      # fewer associated surface points: no registration, odometry only (our choice)

@@ -56,12 +56,12 @@ def main(n_scans: int = 80, profile: bool = False) -> None:
     var = LocalizationVariant(features="peaks", odometry="cfear3", continuity=True)
     spent = {"features": 0.0}
 
-    def features(i: int, flip: float) -> np.ndarray:
+    def features(i: int, flip: float) -> tuple[np.ndarray, np.ndarray]:
         c = time.process_time()
         s = scans[i]
-        pts, _ = peak_points(s.power, s.azimuth_rad, s.resolution_m, cfg.peaks, flip)
+        pts, _, row = peak_points(s.power, s.azimuth_rad, s.resolution_m, cfg.peaks, flip, with_rows=True)
         spent["features"] += time.process_time() - c
-        return pts
+        return pts, (s.azimuth_t_us[row] - s.t_us) * 1e-6
 
     peak_points(scans[0].power, scans[0].azimuth_rad, scans[0].resolution_m, cfg.peaks)  # imports, not timed
     prof = None

@@ -8,7 +8,8 @@ the groups run in ``compute.workers`` processes.
 Reads the wall map ``<build_map.out_dir>/<seq>.npz`` (``build_map``), the odometry
 ``<localization.odometry_dir>/<odometry variant>/<seq>.txt``, the radar scans (peak features) or
 the masked radar of ``<data.work_dir>/radar_seg/<seq>.zarr`` (semantic features), and the
-**first row only** of ``applanix/radar_poses.csv`` (the initial pose). Writes, under
+**first row only** of ``applanix/radar_poses.csv`` (the initial pose). Each peak keeps its azimuth's time, so
+``localization.deskew`` can move it to the scan's time (the sweep's motion, the Doppler shift). Writes, under
 ``<localization.out_dir>/<variant>/``: ``<seq>.tum`` (t_s, radar position and orientation in the
 map frame: UTM easting/northing/altitude), ``<seq>.txt`` (Boreas odometry format) and ``<seq>/``
 with ``log.csv`` (one row per scan) and ``config.json``. Nothing is written when an input is bad.
@@ -42,8 +43,8 @@ def feature_source(seq, variant, cfg, work_dir: Path, sequence: str):
         scan = seq.radar(i)
         power = scan.power if masked is None else masked.power(int(times[i]), scan.power.shape)
         power = power * scan.valid[:, None]
-        pts, _ = peak_points(power, scan.azimuth_rad, scan.resolution_m, cfg.peaks, flip)
-        return pts
+        pts, _, row = peak_points(power, scan.azimuth_rad, scan.resolution_m, cfg.peaks, flip, with_rows=True)
+        return pts, (scan.azimuth_t_us[row] - scan.t_us) * 1e-6  # each point's time after the scan's (deskew)
 
     return features
 
@@ -93,7 +94,8 @@ class SharedFeatures:
     def __call__(self, i: int, flip: float):
         if (i, flip) not in self.cache:
             self.cache[(i, flip)] = self.source(i, flip)
-        return self.cache[(i, flip)].copy()
+        pts, dt = self.cache[(i, flip)]
+        return pts.copy(), dt.copy()
 
 
 def feature_groups(p, names: list[str]) -> list[list[str]]:

@@ -428,6 +428,45 @@ def test_building_states_count_a_misplaced_building_once_not_every_scan():
     assert held[1] < 0.45 * white[1] and held[1] - held[0] < 0.5 * (white[1] - white[0])
 
 
+def test_building_weights_fit_each_outlines_shift():
+    from pipeline.localization.registration import building_weights
+
+    # building 1: two wall directions, its points 1 m out along x and 0.5 m along y; building 2 fits; building 3
+    # shows one wall direction (normal y) with points 0.5 m out: no shift is fitted along its wall
+    building = np.array([1, 1, 1, 1, 2, 2, 3, 3])
+    wn = np.array([[1, 0], [1, 0], [0, 1], [0, 1], [1, 0], [0, 1], [0, 1], [0, 1]], float)
+    r = np.array([1.0, 1.0, 0.5, 0.5, 0.0, 0.0, 0.5, 0.5])
+    w = building_weights(building, wn, r, np.ones(8), 0.5)
+    np.testing.assert_allclose(w[:4], 1 / (1 + 1.25 / 0.25), rtol=1e-2)
+    np.testing.assert_allclose(w[4:6], 1.0)
+    np.testing.assert_allclose(w[6:], 0.5, rtol=1e-2)  # |o| = 0.5 m along the normal: 1 / (1 + 1)
+
+
+def test_a_building_level_loss_counts_misplaced_outlines_as_outliers():
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    # a street of twelve buildings; the map has the two nearest moved 1.5 m north (and 0.6 m along the street)
+    rings = street(length=200.0)
+    truth = np.array([100.0, 0.0, 0.0])
+    near = np.argsort([np.hypot(*(r[:-1].mean(axis=0) - truth[:2])) for r in rings])[:2]
+    mapped = walls_from_rings([r + [0.6, 1.5] if k in near else r for k, r in enumerate(rings)])
+
+    def lateral_error(scale_m: float) -> float:
+        p = LocalizationParams.model_validate({"filter": {
+            "q_longitudinal_m2": 1e-9, "q_lateral_m2": 1e-9, "q_yaw_rad2": 1e-12, "sigma_lateral_m": 0.01,
+            "init_sigma_m": 5.0}, "registration": {"loss_scale_m": 5.0, "building_loss_scale_m": scale_m}})
+        loc = OsmLocalizer(mapped, p, LocalizationVariant(features="peaks", odometry="cfear3"), truth)
+        rng = np.random.default_rng(5)
+        for i in range(6):
+            x, row = loc.step(250_000 * i, truth, sample_points(walls_from_rings(rings), truth, rng, spacing=1.0))
+            assert row.registered
+        return abs(x[1] - truth[1])
+
+    off, on = lateral_error(0.0), lateral_error(0.5)
+    assert off > 0.3 and on < 0.3 * off  # the point loss follows the two outlines; the building loss does not
+
+
 @pytest.mark.parametrize("bias", [0.0, 2e-4], ids=["pose_offset_buildings", "and_heading_bias"])
 def test_ekf_structured_predict_and_update_equal_the_full_matrix_products(bias):
     # the filter skips the n x n products (O(n^2) in the state size); the textbook forms must agree
@@ -584,3 +623,70 @@ def test_ekf_heading_update_equals_the_general_update_with_a_heading_row():
     K = P @ H.T / (H @ P @ H.T + 0.02**2)
     assert np.allclose(a.s, s + (K * (0.35 - s[2])).ravel())
     assert np.allclose(a.P, (np.eye(len(s)) - K @ H) @ P)
+
+
+def test_deskew_undoes_the_sweeps_motion_and_the_doppler_shift():
+    from pipeline.localization.features import deskew
+
+    rng = np.random.default_rng(2)
+    truth = rng.uniform(-60, 60, (200, 2))  # where the points lie in the frame at the scan's time
+    dt = rng.uniform(-0.125, 0.125, 200)
+    v, beta = np.array([12.0, 0.4, 0.3]), 0.049
+    # measured from the frame at dt (moved by v dt, turned by omega dt), then shown nearer by beta v_r
+    c, s = np.cos(-v[2] * dt), np.sin(-v[2] * dt)
+    d = truth - v[:2] * dt[:, None]
+    seen = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
+    u = seen / np.linalg.norm(seen, axis=1, keepdims=True)
+    seen = seen - beta * (u @ v[:2])[:, None] * u
+    back = deskew(seen, dt, v, beta)
+    # exact but for the velocity's turn over dt in the Doppler term (omega dt <= 0.04 rad of a 0.6 m shift)
+    assert np.abs(back - truth).max() < 0.03 and np.abs(seen - truth).max() > 1.0
+    np.testing.assert_allclose(deskew(seen, dt, v, 0.0, motion=False), seen)
+    assert deskew(np.zeros((0, 2)), np.zeros(0), v, beta).shape == (0, 2)
+
+
+def test_odometry_velocity_of_a_steady_turn():
+    from pipeline.localization.localizer import odometry_velocity
+
+    v = np.array([10.0, 0.0, 0.2])  # an arc of 50 m radius at 10 m/s
+    t = np.arange(8) * 250_000
+    th = v[2] * t * 1e-6
+    odo = np.column_stack([v[0] / v[2] * np.sin(th), v[0] / v[2] * (1 - np.cos(th)), th])
+    got = odometry_velocity(odo, t)
+    np.testing.assert_allclose(got, np.tile(v, (8, 1)), rtol=1e-3, atol=1e-3)
+    assert np.all(odometry_velocity(np.zeros((1, 3)), t[:1]) == 0)
+
+
+def _distorted_drive(deskew_on: bool) -> float:
+    """Drive a street at 12 m/s with a radar that sweeps over 0.25 s around each scan's time and shows returns
+    nearer by beta v_r; the map is right and the odometry perfect: the mean position error (m) of ``localize``."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import localize, radar_from_planar
+
+    rings = street(length=400.0)
+    walls = walls_from_rings(rings)
+    n, speed, beta = 40, 12.0, 0.049
+    t_us = np.arange(n) * 250_000
+    truth = np.column_stack([20.0 + speed * t_us * 1e-6, np.zeros(n), np.zeros(n)])
+    T = radar_from_planar(truth, -1.0, 80.0)
+    rng = np.random.default_rng(4)
+
+    def features(i: int, flip: float):
+        world = sample_points(walls, truth[i], rng, spacing=1.0, noise=0.05) + truth[i, :2]  # yaw 0
+        az = np.mod(np.arctan2(world[:, 1] - truth[i, 1], world[:, 0] - truth[i, 0]), 2 * np.pi)
+        dt = (az / (2 * np.pi) - 0.5) * 0.25  # the sweep turns once around the scan's time
+        seen = world - truth[i, :2] - np.column_stack([speed * dt, np.zeros_like(dt)])  # from where the radar was
+        u = seen / np.linalg.norm(seen, axis=1, keepdims=True)
+        return seen - beta * speed * u[:, :1] * u, dt
+
+    p = LocalizationParams.model_validate({
+        "filter": {"q_longitudinal_m2": 1e-3, "q_lateral_m2": 0.01, "q_yaw_rad2": 1e-5, "sigma_lateral_m": 0.3},
+        "deskew": {"motion": deskew_on, "doppler_beta_s": beta if deskew_on else 0.0}})
+    est, _ = localize(walls, p, LocalizationVariant(features="peaks", odometry="cfear3"), T[0], t_us,
+                      np.linalg.inv(T[0]) @ T, features)
+    return float(np.mean(np.hypot(*(est[:, :2, 3] - T[:, :2, 3]).T)))
+
+
+def test_deskewed_features_remove_the_sweeps_bias():
+    raw, fixed = _distorted_drive(False), _distorted_drive(True)
+    assert raw > 0.15 and fixed < 0.2 * raw  # measured: 0.26 and 0.002 m

@@ -13,6 +13,19 @@ from pydantic import Field, model_validator
 from pipeline.config.base import Section
 
 
+class DeskewParams(Section):
+    """Each feature point moved to where it lay at the scan's time (our addition; CFEAR-3 does the same for odometry)."""
+
+    motion: bool = Field(
+        False, description="motion compensation: a point measured at its azimuth's time, dt after the scan's time, is "
+        "moved by the vehicle's motion over dt (the odometry's velocity, constant over the sweep); false: every "
+        "point is taken as measured at the scan's time")
+    doppler_beta_s: float = Field(
+        0.0, ge=0, le=1, description="range-Doppler coupling of the radar's chirp (s): a return shows at r - beta * "
+        "v_r, v_r the radar's velocity along the ray, so each point is moved back by beta * v_r along its ray "
+        "(Boreas' Navtech: 0.049, as utiasASRL steam_icp); 0: no correction")
+
+
 class PeakFeatureParams(Section):
     """Per-azimuth peaks of the radar power (Radar-OSM's feature extractor)."""
 
@@ -51,6 +64,10 @@ class RegistrationParams(Section):
     max_normal_angle_rad: float = Field(0.35, gt=0, le=3.1416, description="point and wall normals agree within")
     loss: Literal["huber", "cauchy"] = "cauchy"
     loss_scale_m: float = Field(0.5, gt=0)
+    building_loss_scale_m: float = Field(
+        0.0, ge=0, description="> 0: a building-level Cauchy of this scale (our addition): each building's points "
+        "are weighted by 1 / (1 + (|o| / scale)^2), o the shift of its outline that best fits its points at the "
+        "current step; a misplaced outline counts as one outlier, not many; 0: off")
     rounds: int = Field(5, ge=1, description="re-association rounds")
     iterations: int = Field(3, ge=1, description="Gauss-Newton steps per round")
     min_associations: int = Field(6, ge=1, description="fewer associated points: no registration (odometry only)")
@@ -174,6 +191,7 @@ class LocalizationParams(Section):
     variants: list[str] = Field(default_factory=lambda: list(_default_definitions()),
                                 description="variants run (the DVC matrix), each defined in `definitions`")
     definitions: dict[str, LocalizationVariant] = Field(default_factory=_default_definitions)
+    deskew: DeskewParams = Field(default_factory=DeskewParams)
     peaks: PeakFeatureParams = Field(default_factory=PeakFeatureParams)
     surface: SurfaceParams = Field(default_factory=SurfaceParams)
     registration: RegistrationParams = Field(default_factory=RegistrationParams)

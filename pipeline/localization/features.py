@@ -39,9 +39,11 @@ def window_max(a: np.ndarray, k: int) -> np.ndarray:
 
 
 def peak_points(
-    power: np.ndarray, azimuth_rad: np.ndarray, resolution_m: float, cfg: PeakFeatureParams, flip: float = -1.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per-azimuth peaks of ``power`` [A, R] uint8 as (points [N, 2] vehicle plane frame, intensity [N]).
+    power: np.ndarray, azimuth_rad: np.ndarray, resolution_m: float, cfg: PeakFeatureParams, flip: float = -1.0,
+    with_rows: bool = False,
+) -> tuple[np.ndarray, ...]:
+    """Per-azimuth peaks of ``power`` [A, R] uint8 as (points [N, 2] vehicle plane frame, intensity [N]), and with
+    ``with_rows`` their azimuth rows [N] too (for each point's time).
 
     A peak is a local maximum of its beam with no higher bin within ``min_spacing_m`` (d bins) either
     side, a prominence >= ``prominence`` (scipy ``peak_prominences`` with ``wlen`` = 2 d + 1: with no
@@ -86,7 +88,35 @@ def peak_points(
     r = (col + lo + 0.5) * resolution_m
     az = azimuth_rad[row]
     pts = np.column_stack([r * np.cos(az), flip * r * np.sin(az)])
-    return pts, val
+    return (pts, val, row) if with_rows else (pts, val)
+
+
+def deskew(xy: np.ndarray, dt_s: np.ndarray, velocity: np.ndarray, doppler_beta_s: float = 0.0,
+           motion: bool = True) -> np.ndarray:
+    """Points ``xy`` [N, 2] (vehicle plane frame at their measurement times) measured ``dt_s`` [N] after the scan's
+    time, in the frame at the scan's time, for the vehicle moving at ``velocity`` = (vx, vy, omega) of that frame
+    (m/s, rad/s; constant over the sweep; the radar at the frame's origin).
+
+    First the Doppler shift: a return at range r shows at r - beta v_r, v_r = u . (vx, vy) the radar's velocity along
+    the ray's unit vector u, so the point moves out by beta v_r along u. Then, with ``motion``, the frame at dt is
+    the scan's frame moved by (vx dt, vy dt) and turned by omega dt (first order, as CFEAR-3's compensation).
+    """
+    xy = np.asarray(xy, float)
+    if len(xy) == 0:
+        return xy.copy()
+    v = np.asarray(velocity, float)
+    out = xy
+    if doppler_beta_s > 0:
+        r = np.maximum(np.linalg.norm(xy, axis=1, keepdims=True), 1e-9)
+        u = xy / r
+        out = xy + doppler_beta_s * (u @ v[:2])[:, None] * u
+    if motion:
+        dt = np.asarray(dt_s, float)
+        th = v[2] * dt
+        c, s = np.cos(th), np.sin(th)
+        x, y = out[:, 0], out[:, 1]
+        out = np.column_stack([c * x - s * y + v[0] * dt, s * x + c * y + v[1] * dt])
+    return out
 
 
 def cell_size(range_m: np.ndarray, cfg: SurfaceParams) -> np.ndarray:

@@ -5,6 +5,8 @@ time, the odometry pose of the vehicle plane frame in the odometry frame (x, y, 
 ``features``) and the scan's feature points [N, 2] in the vehicle plane frame (``None`` for dead
 reckoning), and returns the pose (easting, northing, yaw) and a log row. The pose is in the map's frame, or
 with the filter's map-offset state (``filter.offset_init_sigma_m``) in the frame of the first INS pose.
+``localize`` runs a whole sequence; it deskews each scan's points first (``cfg.deskew``: the sweep's motion
+and the Doppler shift, with the odometry's velocity, :func:`odometry_velocity`).
 
 Frame helpers convert between Boreas radar poses (``T_enu_radar``, radar z down) and the planar
 state: ``flip`` = sign of the radar z axis' up component (-1 on Boreas).
@@ -19,7 +21,7 @@ import numpy as np
 from pipeline.config.localization import LocalizationParams, LocalizationVariant
 from pipeline.localization.continuity import ContinuityTracker, point_sides
 from pipeline.localization.ekf import PoseEkf
-from pipeline.localization.features import ScanStack, surface_points
+from pipeline.localization.features import ScanStack, deskew, surface_points
 from pipeline.localization.registration import register
 from pipeline.localization.walls import WallMap
 from pipeline.odometry import se2
@@ -50,6 +52,26 @@ def odometry_planar(T_world_radar: np.ndarray, flip: float) -> np.ndarray:
     p[:, 1] *= flip
     p[:, 2] *= flip
     return p
+
+
+def odometry_velocity(odo: np.ndarray, t_us: np.ndarray) -> np.ndarray:
+    """[S, 3] (vx, vy, omega) of planar odometry poses ``odo`` [S, 3] at times ``t_us`` [S], in each scan's
+    vehicle frame (m/s, rad/s): the motion from the scan before to the scan after (one side at the ends), over the
+    time between them, its chord taken along the middle heading (exact on an arc driven at constant speed and
+    turn rate); zero for a sequence of one scan."""
+    n = len(odo)
+    v = np.zeros((n, 3))
+    if n < 2:
+        return v
+    t = np.asarray(t_us, np.int64)
+    for i in range(n):
+        a, b = max(i - 1, 0), min(i + 1, n - 1)
+        dt = (t[b] - t[a]) * 1e-6
+        if dt > 0:
+            d = se2.between(odo[a], odo[b])
+            d[:2] = se2.rot(-0.5 * d[2]) @ d[:2]
+            v[i] = d / dt
+    return v
 
 
 @dataclass
@@ -239,15 +261,23 @@ def localize(
 
     ``T0_enu_radar`` is the first scan's radar pose (the only ground truth used), ``T_odom_radar``
     [S, 4, 4] the odometry, ``features(i, flip)`` the feature points [N, 2] (vehicle plane frame) of
-    scan ``i``; ``None`` (or a variant without features) is dead reckoning.
+    scan ``i``, or (points, dt_s [N]) with each point's time after the scan's; ``None`` (or a variant without
+    features) is dead reckoning. ``cfg.deskew`` moves the points to the scan's time with the odometry's velocity
+    (:func:`deskew`; points without times count as measured at the scan's time).
     """
     x0, flip, alt = planar_from_radar(T0_enu_radar)
     odo = odometry_planar(T_odom_radar, flip)
     loc = OsmLocalizer(walls, cfg, variant, x0)
     use = features is not None and variant.features != "none"
+    vel = odometry_velocity(odo, t_us)
+    dk = cfg.deskew
     xs, logs = [], []
     for i in range(len(t_us)):
-        x, row = loc.step(int(t_us[i]), odo[i], features(i, flip) if use else None)
+        pts = features(i, flip) if use else None
+        if pts is not None:
+            xy, dt = pts if isinstance(pts, tuple) else (pts, np.zeros(len(pts)))
+            pts = deskew(xy, dt, vel[i], dk.doppler_beta_s, dk.motion) if dk.motion or dk.doppler_beta_s > 0 else xy
+        x, row = loc.step(int(t_us[i]), odo[i], pts)
         xs.append(x)
         logs.append(row)
     return radar_from_planar(np.array(xs), flip, alt), logs

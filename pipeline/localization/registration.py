@@ -78,6 +78,21 @@ def robust_weights(r: np.ndarray, loss: str, scale: float) -> np.ndarray:
     return 1.0 / (1.0 + a**2)
 
 
+def building_weights(building: np.ndarray, wn: np.ndarray, r: np.ndarray, w: np.ndarray, scale: float) -> np.ndarray:
+    """[K] Cauchy weights per building, of the shift ``o`` of its outline that best fits its points' residuals
+    ``r`` (weights ``w``, wall normals ``wn``): ``o`` minimises ``sum w (r - n . o)^2`` (where a building shows one
+    wall direction only, along it); each point gets ``1 / (1 + (|o| / scale)^2)`` of its building."""
+    ids, inv = np.unique(building, return_inverse=True)
+    N = np.zeros((len(ids), 2, 2))
+    g = np.zeros((len(ids), 2))
+    np.add.at(N, inv, w[:, None, None] * wn[:, :, None] * wn[:, None, :])
+    np.add.at(g, inv, (w * r)[:, None] * wn)
+    tr = np.trace(N, axis1=1, axis2=2)
+    N = N + (1e-3 * tr + 1e-12)[:, None, None] * np.eye(2)  # a building of one wall direction: no shift along it
+    o = np.linalg.solve(N, g[:, :, None])[:, :, 0]
+    return (1.0 / (1.0 + np.sum(o * o, axis=1) / scale**2))[inv]
+
+
 def apply_delta(xy: np.ndarray, centre: np.ndarray, delta: np.ndarray) -> np.ndarray:
     c, s = np.cos(delta[2]), np.sin(delta[2])
     d = xy - centre
@@ -204,6 +219,8 @@ def register(
             r = np.sum((q - w0) * wn, axis=1)
             J = _jacobian(p, centre, wn, delta)
             w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
+            if cfg.building_loss_scale_m > 0:
+                w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
             H = (J * w[:, None]).T @ J
             g = (J * w[:, None]).T @ r
             step = _solve(H, g, cfg.min_eigen_ratio, scale)
@@ -216,6 +233,8 @@ def register(
     wn = walls.normal[a.wall]
     r = np.sum((q - walls.p0[a.wall]) * wn, axis=1)
     w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
+    if cfg.building_loss_scale_m > 0:
+        w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
     # one decomposition of the final Hessian gives the sensitivities' inverse and the covariance: point noise
     # through the Hessian of the weighted problem, unobservable directions huge
     ev, V, keep = _observable_eig(H, cfg.min_eigen_ratio, scale)
