@@ -308,3 +308,16 @@ def test_every_localization_grid_key_is_a_setting_of_params_yaml():
     loc = yaml.safe_load((ROOT / "params.yaml").read_text())["localization"]
     missing = [k for k in mod.GRID if not mod._has(loc, k)]  # the tuner's own check of its start point
     assert not missing, f"tune_localization.GRID keys not in params.yaml's localization section: {missing}"
+
+
+def test_localization_deskew_registers_from_the_ins_pose_on_a_flawless_map(val_project, tmp_path, capsys):
+    params = yaml.safe_load((val_project / "params.yaml").read_text())
+    params["simulate"].update(world_seed=3, world_size_m=250.0)  # the tiny world's city (pipeline/sim/profiles.py)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    got = _script("localization_deskew").main(["--params", str(tmp_path / "params.yaml"), "--every", "2"])
+    out = capsys.readouterr().out
+    seq = params["data"]["val"][0]
+    rows = re.findall(rf"^{seq}\s+(none|motion|doppler|both)\s+(\d+)\s", out, flags=re.M)
+    assert [k for k, _ in rows] == ["none", "motion", "doppler", "both"] and all(int(n) > 5 for _, n in rows), out
+    for (mean, rms) in got.values():  # longitudinal, lateral (m), heading (deg): a flawless map, from the truth
+        assert np.all(np.isfinite(mean)) and np.all(rms < [1.0, 1.0, 2.0]), out
