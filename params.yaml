@@ -694,7 +694,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # misplaced outline is moved, not turned, so the walls' directions hold where their
                              # positions mislead; 0: off. Stop 37, held-out drives only (--score plain, 4 map variants,
                              # 4 maps) 0/0.02/0.05/0.1: seeds 111-114 0.6285/0.6008/0.5547/0.5690, seeds 115-118
-                             # 0.5507/0.5766/0.5374/0.5318 m, pooled 0.5896/0.5887/0.5461/0.5504: 0.05
+                             # 0.5507/0.5766/0.5374/0.5318 m, pooled 0.5896/0.5887/0.5461/0.5504: 0.05. Stop 40, with
+                             # the deskew, 0.02/0.05/0.1: 0.5373/0.5028/0.5101 and 0.5169/0.4587/0.4417 m, pooled
+                             # 0.5271/0.4808/0.4759; the sets disagree on 0.05 vs 0.1, so 0.05 stays
     init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
     init_sigma_rad: 0.02
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our
