@@ -53,14 +53,12 @@ def mirror_scan(scan):
 def doppler_corrected(beta_s: float):
     """Patch the CFEAR loop's motion compensation to first undo a Doppler range shift of ``-beta_s * v_r``."""
     import pipeline.odometry.cfear as cfear
+    from pipeline.localization.features import undo_doppler
 
     plain = cfear.motion_compensate
 
     def with_doppler(xy_m, dt_s, velocity):
-        r = np.maximum(np.hypot(xy_m[:, 0], xy_m[:, 1]), 1e-9)
-        d = xy_m / r[:, None]
-        v_r = d @ np.asarray(velocity[:2], float)
-        return plain(xy_m + beta_s * v_r[:, None] * d, dt_s, velocity)
+        return plain(undo_doppler(xy_m, velocity, beta_s), dt_s, velocity)
 
     cfear.motion_compensate = with_doppler
     try:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.config.localization import PeakFeatureParams, SurfaceParams
+from pipeline.odometry.cfear import motion_compensate
 
 
 def window_max(a: np.ndarray, k: int) -> np.ndarray:
@@ -91,31 +92,31 @@ def peak_points(
     return (pts, val, row) if with_rows else (pts, val)
 
 
+def undo_doppler(xy: np.ndarray, velocity: np.ndarray, doppler_beta_s: float) -> np.ndarray:
+    """Points ``xy`` [N, 2] of a radar at the origin moving at ``velocity`` (vx, vy, ...) whose chirp shows a return
+    at ``r - beta v_r`` (``v_r = u . (vx, vy)``, u the ray's unit vector): each moved back out by ``beta v_r``
+    along its ray."""
+    u = xy / np.maximum(np.linalg.norm(xy, axis=1, keepdims=True), 1e-9)
+    return xy + doppler_beta_s * (u @ np.asarray(velocity[:2], float))[:, None] * u
+
+
 def deskew(xy: np.ndarray, dt_s: np.ndarray, velocity: np.ndarray, doppler_beta_s: float = 0.0,
            motion: bool = True) -> np.ndarray:
     """Points ``xy`` [N, 2] (vehicle plane frame at their measurement times) measured ``dt_s`` [N] after the scan's
     time, in the frame at the scan's time, for the vehicle moving at ``velocity`` = (vx, vy, omega) of that frame
     (m/s, rad/s; constant over the sweep; the radar at the frame's origin).
 
-    First the Doppler shift: a return at range r shows at r - beta v_r, v_r = u . (vx, vy) the radar's velocity along
-    the ray's unit vector u, so the point moves out by beta v_r along u. Then, with ``motion``, the frame at dt is
-    the scan's frame moved by (vx dt, vy dt) and turned by omega dt (first order, as CFEAR-3's compensation).
+    First the Doppler shift (:func:`undo_doppler`), then, with ``motion``, CFEAR-3's first-order motion
+    compensation (``pipeline.odometry.cfear.motion_compensate``): the frame at dt is the scan's frame moved by
+    (vx dt, vy dt) and turned by omega dt.
     """
-    xy = np.asarray(xy, float)
-    if len(xy) == 0:
-        return xy.copy()
-    v = np.asarray(velocity, float)
-    out = xy
+    out = np.asarray(xy, float)
+    if len(out) == 0:
+        return out.copy()
     if doppler_beta_s > 0:
-        r = np.maximum(np.linalg.norm(xy, axis=1, keepdims=True), 1e-9)
-        u = xy / r
-        out = xy + doppler_beta_s * (u @ v[:2])[:, None] * u
+        out = undo_doppler(out, velocity, doppler_beta_s)
     if motion:
-        dt = np.asarray(dt_s, float)
-        th = v[2] * dt
-        c, s = np.cos(th), np.sin(th)
-        x, y = out[:, 0], out[:, 1]
-        out = np.column_stack([c * x - s * y + v[0] * dt, s * x + c * y + v[1] * dt])
+        out = motion_compensate(out, np.asarray(dt_s, float), np.asarray(velocity, float))
     return out
 
 

@@ -276,7 +276,7 @@ def localize(
         pts = features(i, flip) if use else None
         if pts is not None:
             xy, dt = pts if isinstance(pts, tuple) else (pts, np.zeros(len(pts)))
-            pts = deskew(xy, dt, vel[i], dk.doppler_beta_s, dk.motion) if dk.motion or dk.doppler_beta_s > 0 else xy
+            pts = deskew(xy, dt, vel[i], dk.doppler_beta_s, dk.motion)  # with both off: xy as it is
         x, row = loc.step(int(t_us[i]), odo[i], pts)
         xs.append(x)
         logs.append(row)
