@@ -321,3 +321,14 @@ def test_localization_deskew_registers_from_the_ins_pose_on_a_flawless_map(val_p
     assert [k for k, _ in rows] == ["none", "motion", "doppler", "both"] and all(int(n) > 5 for _, n in rows), out
     for (mean, rms) in got.values():  # longitudinal, lateral (m), heading (deg): a flawless map, from the truth
         assert np.all(np.isfinite(mean)) and np.all(rms < [1.0, 1.0, 2.0]), out
+
+
+def test_sim_localization_drives_reads_each_drives_weather_seed_and_densities():
+    parse = _script("sim_localization_drives").parse_drives
+    assert parse("rain:141:1.2,clear:142") == [
+        {"weather": "rain", "seed": 141, "traffic_density": 1.2, "vegetation_density": 1.0},
+        {"weather": "clear", "seed": 142, "traffic_density": 1.0, "vegetation_density": 1.0}]
+    assert parse("fog:7:0.7:1.2")[0]["vegetation_density"] == 1.2
+    for bad in ("rain", "rain:1:1:1:1", "rain:x", "rain:1:dense"):
+        with pytest.raises(SystemExit, match="sim_localization_drives"):
+            parse(bad)
