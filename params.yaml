@@ -697,8 +697,14 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.5507/0.5766/0.5374/0.5318 m, pooled 0.5896/0.5887/0.5461/0.5504: 0.05. Stop 40, with
                              # the deskew, 0.02/0.05/0.1: 0.5373/0.5028/0.5101 and 0.5169/0.4587/0.4417 m, pooled
                              # 0.5271/0.4808/0.4759; the sets disagree on 0.05 vs 0.1, so 0.05 stays
-    init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice)
-    init_sigma_rad: 0.02
+    init_sigma_m: 0.5        # initial sigma about the first INS pose (our choice). Stop 41, with init_sigma_rad 0.002,
+                             # 0.5/0.1 on seeds 141-144 (rain, traffic 1.2): 0.5480/0.5491 m: 0.5 stays
+    init_sigma_rad: 0.002    # initial heading sigma (rad): 0.11 deg, a loose bound on a post-processed INS heading (Boreas'
+                             # poses are centimetre-accurate). At 0.02 (1.1 deg, stop 40) the walls seen while the vehicle
+                             # stands at the start turned a gyro-aided heading 1.4 deg off. Held-out drives only
+                             # (4 maps, --score plain, 4 map variants) 0.02/0.002: seeds 111-114 0.5028/0.4852, 115-118
+                             # 0.4587/0.4461, 131-134 (rain) 0.4636/0.4508, 141-144 (rain, traffic 1.2) 0.5865/0.5480 m
+                             # (0.005 there: 0.5601). Bounded runs fall 177 -> 169 of 256: the first halves gain more
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our
     gate_rad: 0.2            # choice, tuned below: 4.5 and 6 m alike, 3 m a little worse; a gate under the map's own
                              # misplacement keeps the filter off the map, see bench/tune_localization.py)
