@@ -702,7 +702,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     init_sigma_rad: 0.002    # initial heading sigma (rad): 0.11 deg, a loose bound on a post-processed INS heading (Boreas'
                              # poses are centimetre-accurate). At 0.02 (1.1 deg, stop 40) the walls seen while the vehicle
                              # stands at the start turned a gyro-aided heading 1.4 deg off. Held-out drives only
-                             # (4 maps, --score plain, 4 map variants) 0.02/0.002: seeds 111-114 0.5028/0.4852, 115-118
+                             # (bench/tune_localization.py --map-draws 4 --score plain --only filter.init_sigma_rad, 4 map
+                             # variants) 0.02/0.002: seeds 111-114 0.5028/0.4852, 115-118
                              # 0.4587/0.4461, 131-134 (rain) 0.4636/0.4508, 141-144 (rain, traffic 1.2) 0.5865/0.5480 m
                              # (0.005 there: 0.5601). Bounded runs fall 177 -> 169 of 256: the first halves gain more
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our

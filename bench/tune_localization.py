@@ -86,6 +86,7 @@ GRID = {
     "filter.q_heading_bias": [1e-10, 1e-9, 1e-8],
     "filter.normal_yaw_sigma_rad": [0.0, 0.02, 0.05],  # the heading from the normals (0: off)
     "filter.sigma_yaw_rad": [0.05, 0.1, 0.2],  # the registration's heading sigma floor (Radar-OSM: 0.1 rad)
+    "filter.init_sigma_rad": [0.002, 0.005, 0.02],  # the heading sigma about the first INS pose
     "filter.building_sigma_m": [0.0, 1.0, 2.0],  # per-building outline shifts as filter states (0: none)
     "filter.building_memory_scans": [8, 20, 60],
     "filter.building_store": [False, True],  # a marginalised building's shift comes back when the drive does
@@ -99,6 +100,7 @@ BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m"
           "filter.q_longitudinal_m2": (1e-4, 4.0), "filter.offset_init_sigma_m": (0.0, 20.0),
           "filter.q_offset_m2": (1e-7, 1.0), "filter.sigma_lateral_m": (0.05, 10.0),
           "filter.sigma_yaw_rad": (0.005, 3.0), "filter.normal_yaw_sigma_rad": (0.0, 1.0), "filter.q_distance_m": (0.0, 100.0),
+          "filter.init_sigma_rad": (1e-4, 0.2),
           "filter.heading_bias_sigma_rad_m": (0.0, 0.01), "filter.q_heading_bias": (0.0, 1e-4),
           "filter.building_sigma_m": (0.0, 20.0), "filter.building_memory_scans": (1, 4000)}
 MAP_VARIANTS = ["hong", "hong_continuity", "semantic_data", "semantic_odometry"]
