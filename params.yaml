@@ -705,7 +705,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # (bench/tune_localization.py --map-draws 4 --score plain --only filter.init_sigma_rad, 4 map
                              # variants) 0.02/0.002: seeds 111-114 0.5028/0.4852, 115-118
                              # 0.4587/0.4461, 131-134 (rain) 0.4636/0.4508, 141-144 (rain, traffic 1.2) 0.5865/0.5480 m
-                             # (0.005 there: 0.5601). Bounded runs fall 177 -> 169 of 256: the first halves gain more
+                             # (0.005 there: 0.5601); made after the choice, 151-154 (clear, vegetation 0.8) 0.5068/0.4825.
+                             # Bounded runs fall 231 -> 219 of 320: the first halves gain more
     gate_m: 4.5              # a registration moving the pose more than this (or gate_rad) is rejected and logged (our
     gate_rad: 0.2            # choice, tuned below: 4.5 and 6 m alike, 3 m a little worse; a gate under the map's own
                              # misplacement keeps the filter off the map, see bench/tune_localization.py)
