@@ -200,6 +200,13 @@ def register(
     scale = np.array([1.0, 1.0, 1.0 / lever])
     last = None
     H = np.zeros((3, 3))
+
+    def point_weights(r, a, aw, wn):  # the loss's weights at residuals r, the same in the steps and at the end
+        w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
+        if cfg.building_loss_scale_m > 0:
+            w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
+        return w
+
     for _ in range(cfg.rounds):
         cur = apply_delta(xy, centre, delta)
         nrm = normal @ se2.rot(delta[2]).T  # rotated normals
@@ -218,9 +225,7 @@ def register(
             q = apply_delta(p, centre, delta)
             r = np.sum((q - w0) * wn, axis=1)
             J = _jacobian(p, centre, wn, delta)
-            w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
-            if cfg.building_loss_scale_m > 0:
-                w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
+            w = point_weights(r, a, aw, wn)
             H = (J * w[:, None]).T @ J
             g = (J * w[:, None]).T @ r
             step = _solve(H, g, cfg.min_eigen_ratio, scale)
@@ -232,9 +237,7 @@ def register(
     q = apply_delta(p, centre, delta)
     wn = walls.normal[a.wall]
     r = np.sum((q - walls.p0[a.wall]) * wn, axis=1)
-    w = robust_weights(r, cfg.loss, cfg.loss_scale_m) * base_w[a.point] * aw
-    if cfg.building_loss_scale_m > 0:
-        w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
+    w = point_weights(r, a, aw, wn)
     # one decomposition of the final Hessian gives the sensitivities' inverse and the covariance: point noise
     # through the Hessian of the weighted problem, unobservable directions huge
     ev, V, keep = _observable_eig(H, cfg.min_eigen_ratio, scale)
