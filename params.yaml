@@ -638,9 +638,13 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0/1.5/3/6/12: data.val (8 maps) 1.833/0.701/0.669/0.666/0.665 m, purpose-made drives
                              # (4 maps) 1.954/0.845/0.828/0.829 m (to 6); flat from 3, pooled 1:2 by drives 3 and 6
                              # tie, so 6 (docs/localization.md, stop 29)
-    q_offset_m2: 0.001       # random walk of that offset per q_period_s (m^2): 1e-5/1e-4/1e-3/2.8e-3: data.val
-                             # 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-; pooled 1:2 best of those on
-                             # both sets: 1e-3
+    q_offset_m2: 0.0001      # random walk of that offset per q_period_s (m^2). Stop 29 (no building states yet)
+                             # 1e-5/1e-4/1e-3/2.8e-3: data.val 0.667/0.665/0.654/0.646, purpose-made 0.828/0.828/0.830/-:
+                             # 1e-3. Stop 42, with the building states taking each outline's own error, held-out drives
+                             # only (bench/tune_localization.py --map-draws 4 --score plain --only filter.q_offset_m2, 4
+                             # map variants) 1e-3/1e-4: seeds 111-114 0.4852/0.4823 (1e-5: 0.4821), 115-118 0.4461/0.4446,
+                             # 131-134 0.4508/0.4513, 141-144 0.5480/0.5451 (1e-5: 0.5451), 151-154 0.4825/0.4773 m;
+                             # semantic_odometry gains on all five (-0.9 to -3.0 %): 1e-4
     q_period_s: 1.25
     heading_bias_sigma_rad_m: 0.0  # the odometry's heading-rate bias (rad per metre driven) as a filter state (our
                              # option): its prior sigma; 0: no bias state. CFEAR-3 turns up to 1e-4 rad/m on straights
