@@ -602,6 +602,11 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     min_associations: 6      # fewer associated surface points: no registration, odometry only (our choice)
     min_eigen_ratio: 0.05    # Hessian direction < 5 % of the strongest (metres, radians x rms lever) is unobservable
     point_sigma_m: 0.5       # per-point wall-distance noise behind the Hessian covariance (our choice; tuned, below)
+    lateral_starts_m: 0.0    # > 0: each scan is also registered from the prediction moved this far left and right, and
+                             # the fit of the lowest loss counts (our option; 3 registrations a scan); 0: from the prediction
+                             # only. Stop 42, 0/1.5, held-out drives (4 maps, --score plain, 4 map variants): seeds 111-114
+                             # 0.4823/0.4801, 115-118 0.4446/0.4441, 141-144 0.5451/0.5433, 151-154 0.4773/0.4994 m (hong
+                             # +7.5 % there): off
   filter:                    # SE(2) EKF in the map frame
     q_longitudinal_m2: 0.001 # process noise per 1.25 s, longitudinal (Radar-OSM: 0.4 m^2). Chosen on validation drives
                              # only (bench/tune_localization.py --map-draws 8, offset-removed mean error, all four map

@@ -690,3 +690,44 @@ def _distorted_drive(deskew_on: bool) -> float:
 def test_deskewed_features_remove_the_sweeps_bias():
     raw, fixed = _distorted_drive(False), _distorted_drive(True)
     assert raw > 0.15 and fixed < 0.2 * raw  # measured: 0.26 and 0.002 m
+
+
+@pytest.mark.parametrize("loss", ["huber", "cauchy"])
+def test_robust_cost_is_the_loss_whose_irls_weights_the_registration_uses(loss):
+    from pipeline.localization.registration import robust_cost, robust_weights
+
+    r, h = np.linspace(-6.0, 6.0, 49) + 0.05, 1e-5
+    slope = (robust_cost(r + h, loss, 2.0) - robust_cost(r - h, loss, 2.0)) / (2 * h)  # rho'(r) = w(r) r
+    assert np.allclose(slope / r, robust_weights(r, loss, 2.0), rtol=1e-5)
+    assert robust_cost(np.zeros(1), loss, 2.0)[0] == 0.0
+
+
+def _start_off_the_street(starts_m: float) -> tuple[float, list]:
+    """Stand in a street (facades 12 m either side) from a first pose 2.6 m to the left of the truth, beyond the
+    2 m association gate of the facades: (final lateral error m, logs)."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+    from pipeline.localization.localizer import OsmLocalizer
+
+    walls = walls_from_rings(street(length=300.0))
+    p = LocalizationParams.model_validate({
+        "registration": {"lateral_starts_m": starts_m},
+        "filter": {"q_longitudinal_m2": 0.001, "q_lateral_m2": 0.01, "q_yaw_rad2": 1e-5, "init_sigma_m": 3.0,
+                   "init_sigma_rad": 0.002, "sigma_lateral_m": 0.5}})
+    truth = np.array([150.0, 0.0, 0.0])
+    loc = OsmLocalizer(walls, p, LocalizationVariant(features="peaks", odometry="cfear3"), truth + [0.0, 2.6, 0.0])
+    rng = np.random.default_rng(4)
+    logs = []
+    for i in range(10):
+        x, row = loc.step(250_000 * i, truth, sample_points(walls, truth, rng, spacing=1.0))
+        logs.append(row)
+    return float(x[1] - truth[1]), logs
+
+
+def test_registering_from_beside_the_prediction_reaches_walls_beyond_the_gate():
+    # from the prediction only the cross walls (along y) associate: the street's direction is unobserved
+    err_one, logs_one = _start_off_the_street(0.0)
+    assert abs(err_one) > 2.0 and all(r.start_dy_m == 0.0 for r in logs_one)
+    # a start 1.5 m to the right lies 1.1 m from the facades: its fit has the lower loss and corrects the pose
+    err, logs = _start_off_the_street(1.5)
+    assert abs(err) < 0.3
+    assert logs[0].registered and logs[0].start_dy_m == pytest.approx(-1.5)

@@ -74,6 +74,10 @@ class RegistrationParams(Section):
     min_eigen_ratio: float = Field(0.05, gt=0, lt=1,
                                    description="a Hessian direction weaker than this fraction of the strongest is unobservable")
     point_sigma_m: float = Field(0.5, gt=0, description="noise of one surface point's wall distance")
+    lateral_starts_m: float = Field(
+        0.0, ge=0, description="> 0: each scan is also registered from the prediction moved this far to the left and "
+        "to the right (our addition), and the fit of the lowest loss (RegistrationResult.cost) counts; 0: from the "
+        "prediction only (Radar-OSM)")
 
 
 class FilterParams(Section):

@@ -105,6 +105,7 @@ class ScanLog:
     building_states: int = 0
     buildings_restored: int = 0  # buildings that came back into the state with their stored shift (building_store)
     normal_dyaw_rad: float = 0.0  # heading correction from the normals (filter.normal_yaw_sigma_rad); 0: none
+    start_dy_m: float = 0.0  # the registration's start left (+) of the prediction (registration.lateral_starts_m)
 
 
 class OsmLocalizer:
@@ -186,17 +187,27 @@ class OsmLocalizer:
             if self.track is not None:
                 def fn(q, n):
                     return self.track.associate(walls, q, n, sides, cfg.registration)
-            res = register(walls, xy, nrm, x[:2], cfg.registration, weights=np.ones(len(xy)), associate_fn=fn)
+            res, off, changed, first = None, np.zeros(2), 0, None
+            for start in lateral_starts(x[2], cfg.registration.lateral_starts_m):
+                r = register(walls, xy + start, nrm, x[:2] + start, cfg.registration, weights=np.ones(len(xy)),
+                             associate_fn=fn)
+                end = start + r.delta[:2]
+                if first is None:
+                    first = end
+                elif not r.ok or (res.ok and (r.cost >= res.cost or np.hypot(*(end - first)) <= SAME_FIT_M)):
+                    continue  # a worse fit, or the prediction's own minimum reached from beside it
+                res, off = r, start
+                changed = self.track.changed if self.track is not None else 0
             log.associations = res.associations
-            if self.track is not None:
-                log.continuity_changed = self.track.changed
+            log.continuity_changed = changed
+            log.start_dy_m = float(np.array([-np.sin(x[2]), np.cos(x[2])]) @ off)
             if not res.ok:
                 log.reason = "no walls in range" if res.associations == 0 else res.reason
             else:
                 log.observable, log.reg_rmse_m = res.observable, res.rmse_m
                 d = res.delta
                 f = self.fcfg
-                z = np.array([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+                z = np.array([x[0] + off[0] + d[0], x[1] + off[1] + d[1], x[2] + d[2]])
                 bld = (res.buildings, res.sensitivity) if f.building_sigma_m > 0 else (None, None)
                 if shifts:  # registered against moved walls: z + sum A_b d_b is the fit to the map's own outlines
                     for b, A in zip(res.buildings, res.sensitivity, strict=True):
@@ -233,6 +244,18 @@ class OsmLocalizer:
                     accepted = res.association
         if self.track is not None:
             self.track.update(accepted, sides)
+
+
+SAME_FIT_M = 0.1  # a fit from beside the prediction that ends this near the prediction's own is the same minimum
+
+
+def lateral_starts(heading: float, step_m: float) -> list[np.ndarray]:
+    """Map-frame offsets [2] of the registration's starts from the prediction: the prediction itself, then, with
+    ``step_m`` > 0, ``step_m`` to the vehicle's right and to its left (heading ``heading``)."""
+    if step_m <= 0:
+        return [np.zeros(2)]
+    left = np.array([-np.sin(heading), np.cos(heading)])
+    return [np.zeros(2), -step_m * left, step_m * left]
 
 
 def log_rows(logs: list[ScanLog]) -> str:

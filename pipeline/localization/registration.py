@@ -93,6 +93,14 @@ def building_weights(building: np.ndarray, wn: np.ndarray, r: np.ndarray, w: np.
     return (1.0 / (1.0 + np.sum(o * o, axis=1) / scale**2))[inv]
 
 
+def robust_cost(r: np.ndarray, loss: str, scale: float) -> np.ndarray:
+    """The Huber or Cauchy loss of residuals ``r`` at ``scale`` (the loss whose IRLS weights ``robust_weights`` gives)."""
+    a = np.abs(r) / scale
+    if loss == "huber":
+        return scale**2 * np.where(a <= 1.0, 0.5 * a**2, a - 0.5)
+    return 0.5 * scale**2 * np.log1p(a**2)
+
+
 def apply_delta(xy: np.ndarray, centre: np.ndarray, delta: np.ndarray) -> np.ndarray:
     c, s = np.cos(delta[2]), np.sin(delta[2])
     d = xy - centre
@@ -122,6 +130,7 @@ class RegistrationResult:
     rmse_m: float = float("nan")
     normal_dyaw_rad: float = 0.0  # median rotation from the points' normals (after delta) to their walls' normals
     normal_dyaw_se_rad: float = float("inf")  # its standard error: 1.4826 MAD / sqrt(associations)
+    cost: float = float("inf")  # the loss at the result: associated points' robust loss, every other point at the gate's
     association: Association | None = None
     reason: str = ""
     buildings: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -257,6 +266,8 @@ def register(
         observable=int(keep.sum()),
         associations=len(a),
         rmse_m=float(np.sqrt(np.sum(w * r**2) / max(np.sum(w), 1e-12))),
+        cost=float(np.sum(robust_cost(r, cfg.loss, cfg.loss_scale_m))
+                   + (n_pts - len(a)) * float(robust_cost(np.array([cfg.max_distance_m]), cfg.loss, cfg.loss_scale_m)[0])),
         normal_dyaw_rad=med,
         normal_dyaw_se_rad=se,
         association=a,
