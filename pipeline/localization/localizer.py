@@ -187,8 +187,10 @@ class OsmLocalizer:
             if self.track is not None:
                 def fn(q, n):
                     return self.track.associate(walls, q, n, sides, cfg.registration)
-            res, off, changed, first = None, np.zeros(2), 0, None
-            for start in lateral_starts(x[2], cfg.registration.lateral_starts_m):
+            res, off, dy, changed, first = None, np.zeros(2), 0.0, 0, None
+            left = np.array([-np.sin(x[2]), np.cos(x[2])])  # the vehicle's left in the map frame
+            for step in lateral_starts(cfg.registration.lateral_starts_m):
+                start = step * left
                 r = register(walls, xy + start, nrm, x[:2] + start, cfg.registration, weights=np.ones(len(xy)),
                              associate_fn=fn)
                 end = start + r.delta[:2]
@@ -196,11 +198,11 @@ class OsmLocalizer:
                     first = end
                 elif not r.ok or (res.ok and (r.cost >= res.cost or np.hypot(*(end - first)) <= SAME_FIT_M)):
                     continue  # a worse fit, or the prediction's own minimum reached from beside it
-                res, off = r, start
+                res, off, dy = r, start, step
                 changed = self.track.changed if self.track is not None else 0
             log.associations = res.associations
             log.continuity_changed = changed
-            log.start_dy_m = float(np.array([-np.sin(x[2]), np.cos(x[2])]) @ off)
+            log.start_dy_m = dy
             if not res.ok:
                 log.reason = "no walls in range" if res.associations == 0 else res.reason
             else:
@@ -249,13 +251,10 @@ class OsmLocalizer:
 SAME_FIT_M = 0.1  # a fit from beside the prediction that ends this near the prediction's own is the same minimum
 
 
-def lateral_starts(heading: float, step_m: float) -> list[np.ndarray]:
-    """Map-frame offsets [2] of the registration's starts from the prediction: the prediction itself, then, with
-    ``step_m`` > 0, ``step_m`` to the vehicle's right and to its left (heading ``heading``)."""
-    if step_m <= 0:
-        return [np.zeros(2)]
-    left = np.array([-np.sin(heading), np.cos(heading)])
-    return [np.zeros(2), -step_m * left, step_m * left]
+def lateral_starts(step_m: float) -> list[float]:
+    """The registration's starts, metres to the vehicle's left of the prediction: the prediction itself, then, with
+    ``step_m`` > 0, ``step_m`` to its right and to its left."""
+    return [0.0, -step_m, step_m] if step_m > 0 else [0.0]
 
 
 def log_rows(logs: list[ScanLog]) -> str:

@@ -267,7 +267,7 @@ def register(
         associations=len(a),
         rmse_m=float(np.sqrt(np.sum(w * r**2) / max(np.sum(w), 1e-12))),
         cost=float(np.sum(robust_cost(r, cfg.loss, cfg.loss_scale_m))
-                   + (n_pts - len(a)) * float(robust_cost(np.array([cfg.max_distance_m]), cfg.loss, cfg.loss_scale_m)[0])),
+                   + (n_pts - len(a)) * float(robust_cost(np.asarray(cfg.max_distance_m), cfg.loss, cfg.loss_scale_m))),
         normal_dyaw_rad=med,
         normal_dyaw_se_rad=se,
         association=a,
