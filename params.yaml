@@ -607,6 +607,11 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # only. Stop 42, 0/1.5, held-out drives (4 maps, --score plain, 4 map variants): seeds 111-114
                              # 0.4823/0.4801, 115-118 0.4446/0.4441, 141-144 0.5451/0.5433, 151-154 0.4773/0.4994 m (hong
                              # +7.5 % there): off
+    coarse_distance_m: 0.0   # > max_distance_m: the first round associates within this radius, shrinking linearly to
+                             # max_distance_m by the last (our option: a wider reach, the fine gate's fit); 0: every round
+                             # at max_distance_m. Stop 43, held-out drives (4 maps, --score plain, 4 map variants), 0/3/4:
+                             # seeds 111-114 0.4823/0.4898/0.5103, 141-144 0.5451/0.5530/0.5554 m; drive-maps with all
+                             # four bounded 19/23/25 of 32, but hong_continuity below hong on 15/7/9 of 32: off
   filter:                    # SE(2) EKF in the map frame
     q_longitudinal_m2: 0.001 # process noise per 1.25 s, longitudinal (Radar-OSM: 0.4 m^2). Chosen on validation drives
                              # only (bench/tune_localization.py --map-draws 8, offset-removed mean error, all four map

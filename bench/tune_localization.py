@@ -68,6 +68,7 @@ GRID = {
     "registration.loss_scale_m": [0.25, 0.5, 1.0],
     "registration.point_sigma_m": [0.25, 0.5, 1.0],
     "registration.lateral_starts_m": [0.0, 1.0, 1.5],  # also register from beside the prediction (0: off)
+    "registration.coarse_distance_m": [0.0, 3.0, 4.0],  # the first round's gate, shrinking to max_distance_m (0: off)
     "surface.max_flatness": [0.2, 0.3, 0.45],
     "filter.gate_m": [2.0, 3.0, 4.5],
     "continuity.up_weight": [1.0, 2.0, 4.0],
@@ -94,7 +95,7 @@ GRID = {
     "filter.building_moves_walls": [False, True],  # associate against where the building states put the walls
 }
 BOUNDS = {"registration.loss_scale_m": (0.05, 5.0), "registration.point_sigma_m": (0.05, 5.0),
-          "registration.lateral_starts_m": (0.0, 10.0),
+          "registration.lateral_starts_m": (0.0, 10.0), "registration.coarse_distance_m": (0.0, 10.0),
           "surface.max_flatness": (0.05, 1.0), "filter.gate_m": (0.5, 20.0), "continuity.up_weight": (1.0, 20.0),
           "continuity.down_weight": (0.0, 1.0), "continuity.bonus_m": (0.0, 2.0),
           "continuity.reach_m": (0.0, 8.0), "continuity.memory_scans": (1, 400),

@@ -702,15 +702,15 @@ def test_robust_cost_is_the_loss_whose_irls_weights_the_registration_uses(loss):
     assert robust_cost(np.zeros(1), loss, 2.0)[0] == 0.0
 
 
-def _start_off_the_street(starts_m: float) -> tuple[float, list]:
+def _start_off_the_street(**registration) -> tuple[float, list]:
     """Stand in a street (facades 12 m either side) from a first pose 2.6 m to the left of the truth, beyond the
-    2 m association gate of the facades: (final lateral error m, logs)."""
+    2 m association gate of the facades, with these ``registration`` params: (final lateral error m, logs)."""
     from pipeline.config.localization import LocalizationParams, LocalizationVariant
     from pipeline.localization.localizer import OsmLocalizer
 
     walls = walls_from_rings(street(length=300.0))
     p = LocalizationParams.model_validate({
-        "registration": {"lateral_starts_m": starts_m},
+        "registration": registration,
         "filter": {"q_longitudinal_m2": 0.001, "q_lateral_m2": 0.01, "q_yaw_rad2": 1e-5, "init_sigma_m": 3.0,
                    "init_sigma_rad": 0.002, "sigma_lateral_m": 0.5}})
     truth = np.array([150.0, 0.0, 0.0])
@@ -723,11 +723,30 @@ def _start_off_the_street(starts_m: float) -> tuple[float, list]:
     return float(x[1] - truth[1]), logs
 
 
+def test_round_gates_shrink_from_the_coarse_to_the_fine_gate():
+    from pipeline.config.localization import RegistrationParams
+    from pipeline.localization.registration import round_gates
+
+    assert round_gates(RegistrationParams(max_distance_m=2.0, rounds=3)) == [2.0, 2.0, 2.0]
+    g = round_gates(RegistrationParams(max_distance_m=2.0, coarse_distance_m=4.0, rounds=5))
+    assert g == pytest.approx([4.0, 3.5, 3.0, 2.5, 2.0]) and g[-1] == 2.0
+    assert round_gates(RegistrationParams(max_distance_m=2.0, coarse_distance_m=4.0, rounds=1)) == [2.0]
+    assert round_gates(RegistrationParams(max_distance_m=2.0, coarse_distance_m=1.0, rounds=2)) == [2.0, 2.0]
+
+
+def test_a_coarse_first_gate_reaches_walls_beyond_the_fine_gate():
+    # the facades lie 2.6 m off, beyond the 2 m gate: the first rounds' 4 m reach associates them, the last round's
+    # 2 m gate gives the fit
+    err, logs = _start_off_the_street(coarse_distance_m=4.0)
+    assert abs(err) < 0.3
+    assert logs[0].registered and logs[0].observable == 3
+
+
 def test_registering_from_beside_the_prediction_reaches_walls_beyond_the_gate():
     # from the prediction only the cross walls (along y) associate: the street's direction is unobserved
-    err_one, logs_one = _start_off_the_street(0.0)
+    err_one, logs_one = _start_off_the_street()
     assert abs(err_one) > 2.0 and all(r.start_dy_m == 0.0 for r in logs_one)
     # a start 1.5 m to the right lies 1.1 m from the facades: its fit has the lower loss and corrects the pose
-    err, logs = _start_off_the_street(1.5)
+    err, logs = _start_off_the_street(lateral_starts_m=1.5)
     assert abs(err) < 0.3
     assert logs[0].registered and logs[0].start_dy_m == pytest.approx(-1.5)

@@ -78,6 +78,10 @@ class RegistrationParams(Section):
         0.0, ge=0, description="> 0: each scan is also registered from the prediction moved this far to the left and "
         "to the right (our addition), and the fit of the lowest loss (RegistrationResult.cost) counts; 0: from the "
         "prediction only (Radar-OSM)")
+    coarse_distance_m: float = Field(
+        0.0, ge=0, description="> max_distance_m: the first round associates within this radius and the rounds' "
+        "radius shrinks linearly to max_distance_m in the last (our addition: a wider reach, the fine gate's fit); "
+        "0: every round at max_distance_m (Radar-OSM)")
 
 
 class FilterParams(Section):

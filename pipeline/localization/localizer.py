@@ -185,8 +185,8 @@ class OsmLocalizer:
             fn = None
             walls, shifts = self._walls_now()
             if self.track is not None:
-                def fn(q, n):
-                    return self.track.associate(walls, q, n, sides, cfg.registration)
+                def fn(q, n, reg):
+                    return self.track.associate(walls, q, n, sides, reg)
             res, off, dy, changed, first = None, np.zeros(2), 0.0, 0, None
             left = np.array([-np.sin(x[2]), np.cos(x[2])])  # the vehicle's left in the map frame
             for step in lateral_starts(cfg.registration.lateral_starts_m):

@@ -186,6 +186,16 @@ def building_sensitivity(
     return ids, np.einsum("ij,bjk->bik", Hp, S)
 
 
+def round_gates(cfg: RegistrationParams) -> list[float]:
+    """The association radius of each round: ``max_distance_m`` in every round, or, with ``coarse_distance_m``
+    above it, from ``coarse_distance_m`` in the first round shrinking linearly to ``max_distance_m`` in the last
+    (the final association, its covariance and its cost are the fine gate's)."""
+    fine, coarse, n = cfg.max_distance_m, cfg.coarse_distance_m, cfg.rounds
+    if coarse <= fine or n == 1:
+        return [fine] * n
+    return [coarse + (fine - coarse) * i / (n - 1) for i in range(n - 1)] + [fine]
+
+
 def register(
     walls: WallMap,
     xy: np.ndarray,
@@ -197,9 +207,11 @@ def register(
 ) -> RegistrationResult:
     """Align points ``xy`` [N, 2] with normals ``normal`` [N, 2] (map frame) to ``walls``.
 
-    ``weights`` [N] multiply the robust weights (continuity weighting); ``associate_fn(xy, normal)``
+    ``weights`` [N] multiply the robust weights (continuity weighting); ``associate_fn(xy, normal, cfg)``
     replaces the plain nearest-wall association (it returns an ``Association`` and per-association
-    weights). Re-associates every round, Gauss-Newton steps with IRLS weights within a round.
+    weights; ``cfg`` is the round's parameters, with the round's gate). Re-associates every round, Gauss-Newton
+    steps with IRLS weights within a round; with ``coarse_distance_m`` the rounds' gates shrink to
+    ``max_distance_m`` (:func:`round_gates`).
     """
     n_pts = len(xy)
     base_w = np.ones(n_pts) if weights is None else np.asarray(weights, float)
@@ -216,14 +228,15 @@ def register(
             w = w * building_weights(walls.building[a.wall], wn, r, w, cfg.building_loss_scale_m)
         return w
 
-    for _ in range(cfg.rounds):
+    for gate in round_gates(cfg):
+        rcfg = cfg if gate == cfg.max_distance_m else cfg.model_copy(update={"max_distance_m": gate})
         cur = apply_delta(xy, centre, delta)
         nrm = normal @ se2.rot(delta[2]).T  # rotated normals
         if associate_fn is None:
-            a = associate(walls, cur, nrm, cfg)
+            a = associate(walls, cur, nrm, rcfg)
             aw = np.ones(len(a))
         else:
-            a, aw = associate_fn(cur, nrm)
+            a, aw = associate_fn(cur, nrm, rcfg)
         if len(a) < cfg.min_associations:
             return RegistrationResult(False, associations=len(a), association=a, reason="too few associations")
         last = (a, aw)
