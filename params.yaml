@@ -757,14 +757,15 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.7035; over all ten validation drives -0.7 %, better in 24 of 44 runs
     up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
     down_weight: 0.3         # weight of a point whose side contradicts its wall's track (1: no down-weighting).
-                             # Stop 44, at reach 0, held-out drives only (4 maps, --score plain) 1/0.3: pooled over
-                             # the five sets (seeds 111-154) hong_continuity 0.4666/0.4663 m (Hong 0.4665; below it on
-                             # 18/42 of 80 drive-maps), semantic_data 0.4208/0.4194, semantic_odometry 0.3827/0.3818;
+                             # Stop 44, at reach 0, held-out drives only (4 maps, --score plain) 1/0.3: pooled over the
+                             # five sets (seeds 111-118, 131-134, 141-144, 151-154) hong_continuity 0.4666/0.4663 m
+                             # (Hong 0.4665; below it on 18/42 of 80 drive-maps), semantic_data 0.4208/0.4194,
+                             # semantic_odometry 0.3827/0.3818;
                              # every set's semantic variants gain 0-0.5 %: 0.3
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
     reach_m: 0.0             # a tracked wall seen from its own side stays a candidate this far beyond max_distance_m.
                              # Stop 44, at the 0.4 m measurement sigma, held-out drives only (4 maps, --score plain)
-                             # 0.5/0.25/0: hong_continuity against Hong, pooled over seeds 111-154, +2.3/-/+0.0 %
+                             # 0.5/0.25/0: hong_continuity against Hong, pooled over those five sets, +2.3/-/+0.0 %
                              # (0.25 on two sets: +0.9 %, 0.5 there +2.1 %); semantic_data 0.4291 -> 0.4208, semantic_odometry
                              # 0.3848 -> 0.3827 m at 0; 4-variant means 0.5 -> 0 seeds 111-114 0.4577/0.4506, 115-118
                              # 0.4108/0.4093, 131-134 0.4302/0.4257, 141-144 0.4840/0.4787, 151-154 0.4144/0.4066: 0.
