@@ -280,6 +280,32 @@ def test_a_variants_odometry_can_have_its_own_yaw_noise():
         LocalizationParams.model_validate({"filter": {"q_yaw_by_odometry_rad2": {"cfear3": -1.0}}})
 
 
+def test_a_variants_features_can_have_their_own_measurement_sigma():
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+
+    p = LocalizationParams.model_validate({"filter": {"sigma_lateral_m": 0.4,
+                                                      "sigma_lateral_by_features_m": {"semantic": 0.3}}})
+    sigma = {f: p.filter.for_variant(LocalizationVariant(features=f, odometry="cfear3")).sigma_lateral_m
+             for f in ("peaks", "semantic")}
+    assert sigma == {"peaks": 0.4, "semantic": 0.3}
+    # a variant's own filter values still win (Radar-OSM's published sigma on a semantic variant)
+    own = LocalizationVariant(features="semantic", odometry="cfear3", filter={"sigma_lateral_m": 0.8})
+    assert p.filter.for_variant(own).sigma_lateral_m == 0.8
+    # and the odometry's own yaw noise applies beside it
+    q = LocalizationParams.model_validate({"filter": {"q_yaw_by_odometry_rad2": {"only_building_imu": 1e-7},
+                                                      "sigma_lateral_by_features_m": {"semantic": 0.3}}})
+    f = q.filter.for_variant(LocalizationVariant(features="semantic", odometry="only_building_imu"))
+    assert (f.q_yaw_rad2, f.sigma_lateral_m) == (1e-7, 0.3)
+    with pytest.raises(ValueError, match="sigma_lateral_by_features_m"):
+        LocalizationParams.model_validate({"filter": {"sigma_lateral_by_features_m": {"lidar": 0.3}}})
+    with pytest.raises(ValueError, match="greater than 0"):
+        LocalizationParams.model_validate({"filter": {"sigma_lateral_by_features_m": {"semantic": 0.0}}})
+    only_peaks = {"hong": {"features": "peaks", "odometry": "cfear3"}}
+    with pytest.raises(ValueError, match=r"features \['semantic'\] are used by no variant"):
+        LocalizationParams.model_validate({"variants": ["hong"], "definitions": only_peaks,
+                                           "filter": {"sigma_lateral_by_features_m": {"semantic": 0.3}}})
+
+
 def test_radar_frames_z_down_round_trip_and_dead_reckoning():
     from pipeline.io.boreas import rot_from_rpy
     from pipeline.localization.localizer import odometry_planar, planar_from_radar, radar_from_planar

@@ -126,10 +126,16 @@ class FilterParams(Section):
     q_yaw_by_odometry_rad2: dict[str, Annotated[float, Field(ge=0)]] = Field(
         default_factory=dict, description="q_yaw_rad2 of the variants predicting with these odometry variants (a "
         "gyro-aided odometry's heading drifts far less): odometry name -> rad^2 per q_period_s")
+    sigma_lateral_by_features_m: dict[Literal["peaks", "semantic"], Annotated[float, Field(gt=0)]] = Field(
+        default_factory=dict, description="sigma_lateral_m of the variants registering these features (the "
+        "building radar's points lie on walls more often than the raw peaks do): features -> m")
 
     def for_variant(self, variant: LocalizationVariant) -> FilterParams:
-        """These settings for ``variant``: its odometry's yaw noise (``for_odometry``), then its own ``filter`` values."""
+        """These settings for ``variant``: its odometry's yaw noise (``for_odometry``) and its features'
+        measurement sigma (``sigma_lateral_by_features_m``), then its own ``filter`` values."""
         f = self.for_odometry(variant.odometry)
+        if variant.features in self.sigma_lateral_by_features_m:
+            f = f.model_copy(update={"sigma_lateral_m": self.sigma_lateral_by_features_m[variant.features]})
         return FilterParams.model_validate({**f.model_dump(), **variant.filter}) if variant.filter else f
 
     def for_odometry(self, odometry: str) -> FilterParams:
@@ -218,6 +224,11 @@ class LocalizationParams(Section):
         if stray:
             raise ValueError(f"filter.q_yaw_by_odometry_rad2: odometry {stray} is used by no variant in "
                              f"localization.definitions (they use {sorted(used)})")
+        features = {d.features for d in self.definitions.values()}
+        stray = sorted(set(self.filter.sigma_lateral_by_features_m) - features)
+        if stray:
+            raise ValueError(f"filter.sigma_lateral_by_features_m: features {stray} are used by no variant in "
+                             f"localization.definitions (they use {sorted(features)})")
         return self
 
 
