@@ -668,7 +668,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # drives), but 10 m (the same noise at 8 m/s) did not help: held-out seeds 111-114 / 115-118
                              # (4 maps, --score plain) 0.6354 / 0.5489 against 0.6285 / 0.5507 m per time (stop 36)
     sigma_lateral_m: 0.4     # measurement sigma (m) added to the registration's covariance in x and y (Radar-OSM: 0.8
-                             # lateral). The Hessian sees the points' noise, not the map's: outlines misplaced by 1-7 m
+                             # lateral); the variants whose features sigma_lateral_by_features_m names (below) take its
+                             # value instead. The Hessian sees the points' noise, not the map's: outlines misplaced by 1-7 m
                              # per building, the same in scan after scan. With the building states below, re-chosen on
                              # validation drives only (bench/tune_localization.py --score plain, 4 map variants, building
                              # sigma 1) 0.8/1.2/1.6/2.4: data.val (8 maps) 0.500/0.494/0.497/0.507 m, purpose-made drives

@@ -82,7 +82,8 @@ GRID = {
     "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],
     "filter.offset_init_sigma_m": [0.0, 1.5, 3.0],  # the map-offset state: score with --score plain (docstring)
     "filter.q_offset_m2": [1e-5, 1e-4, 1e-3],
-    "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state
+    "filter.sigma_lateral_m": [0.4, 0.8, 1.6],  # Radar-OSM's 0.8 was set without the offset state; the variants
+    # whose features filter.sigma_lateral_by_features_m names keep its value (params.yaml: the semantic ones)
     "filter.q_distance_m": [0.0, 10.0],  # the pose noise per 10 m driven instead of per 1.25 s (0: per time)
     "filter.heading_bias_sigma_rad_m": [0.0, 1e-4, 3e-4],  # the odometry's heading-rate bias as a state (0: none)
     "filter.q_heading_bias": [1e-10, 1e-9, 1e-8],
