@@ -692,9 +692,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # pooled over seeds 111-118, 131-134, 141-144, 151-154), semantic 0.4/0.3/0.2/0.1/0.05:
                              # semantic_data 0.4194/0.4092/0.4017/0.3942/0.3908, semantic_odometry 0.3818/0.3733/0.3659/
                              # 0.3595/0.3566 m (to 0.1 better on every set at each step; 0.05 on four of five); all four
-                             # map variants bounded together on 44/43/43/41/42 of 80 drive-maps: 0.05, where the gain
-                             # flattens (0.025 not run). Chosen with the building states: semantic_odometry_pose_only
-                             # keeps the pose-only filter's 0.4 (its definition)
+                             # map variants bounded together on 44/43/43/41/42 of 80 drive-maps; 0.025: 0.3894/0.3555
+                             # (-0.3 %), 42 bounded: flat below 0.05, so 0.05. Chosen with the building states:
+                             # semantic_odometry_pose_only keeps the pose-only filter's 0.4 (its definition)
       semantic: 0.05
     building_sigma_m: 1.0    # each registered building's own outline shift as a filter state (our addition): its prior
                              # sigma, m; 0: no building states. A map's error belongs to each building and repeats in
