@@ -767,7 +767,10 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # At confirm 3 reach_m 0/0.5/1 pooled 1:2:3 over the six drives: 0.5993/0.5985/0.6048
                              # Stop 35, 4 more held-out drives (seeds 106-109): hong_continuity 0.6908 against hong
                              # 0.7035; over all ten validation drives -0.7 %, better in 24 of 44 runs
-    up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting)
+    up_weight: 1.0           # weight of a point on a tracked wall seen from the same side (1: no up-weighting).
+                             # Stop 45, at reach 0 / down 0.3, held-out drives only (five sets, 4 maps, --score plain)
+                             # 1/2: hong_continuity 0.4663/0.4663 m (below Hong on 42/36 of 80 drive-maps), semantic_data
+                             # +1.8 %, semantic_odometry +0.9 % at 2: 1
     down_weight: 0.3         # weight of a point whose side contradicts its wall's track (1: no down-weighting).
                              # Stop 44, at reach 0, held-out drives only (4 maps, --score plain) 1/0.3: pooled over the
                              # five sets (seeds 111-118, 131-134, 141-144, 151-154) hong_continuity 0.4666/0.4663 m
