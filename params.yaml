@@ -557,7 +557,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
     semantic_odometry_pose_only:                                               # the paper's method in Radar-OSM's
       {features: semantic, odometry: only_building_imu, continuity: true,      # pose-only EKF: against
        filter: {offset_init_sigma_m: 0.0, building_sigma_m: 0.0,               # hong_pose_only, the paper's claim;
-                heading_bias_sigma_rad_m: 0.0, sigma_lateral_m: 0.4}}          # hong_pose_only's sigma, not the semantic one
+                heading_bias_sigma_rad_m: 0.0, sigma_lateral_by_features_m: {}}}  # {}: hong_pose_only's sigma_lateral_m,
+                                                                               # not the semantic one (it follows it)
   deskew:                    # each feature point moved to where it lay at the scan's time (our addition; CFEAR-3 does the
                              # motion part for odometry). Physics of the sensor, not tuned: a Navtech sweep lasts 0.25 s
                              # and its chirp couples range and Doppler. On a flawless map, registrations from the INS pose
@@ -694,7 +695,7 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 0.3595/0.3566 m (to 0.1 better on every set at each step; 0.05 on four of five); all four
                              # map variants bounded together on 44/43/43/41/42 of 80 drive-maps; 0.025: 0.3894/0.3555
                              # (-0.3 %), 42 bounded: flat below 0.05, so 0.05. Chosen with the building states:
-                             # semantic_odometry_pose_only keeps the pose-only filter's 0.4 (its definition)
+                             # semantic_odometry_pose_only opts out ({} in its definition) and takes sigma_lateral_m
       semantic: 0.05
     building_sigma_m: 1.0    # each registered building's own outline shift as a filter state (our addition): its prior
                              # sigma, m; 0: no building states. A map's error belongs to each building and repeats in

@@ -306,6 +306,34 @@ def test_a_variants_features_can_have_their_own_measurement_sigma():
                                            "filter": {"sigma_lateral_by_features_m": {"semantic": 0.3}}})
 
 
+def test_a_variant_can_opt_out_of_the_per_feature_and_per_odometry_maps():
+    """``{}`` in a variant's own filter: it follows ``sigma_lateral_m`` / ``q_yaw_rad2`` as they change (the
+    pose-only semantic row keeps the pose-only filter's sigma without writing the number down)."""
+    from pipeline.config.localization import LocalizationParams, LocalizationVariant
+
+    out = LocalizationVariant(features="semantic", odometry="only_building_imu",
+                              filter={"sigma_lateral_by_features_m": {}, "q_yaw_by_odometry_rad2": {}})
+    stays = LocalizationVariant(features="semantic", odometry="only_building_imu")
+    for sigma, q_yaw in ((0.4, 1e-5), (0.6, 3e-5)):
+        p = LocalizationParams.model_validate({"filter": {
+            "sigma_lateral_m": sigma, "q_yaw_rad2": q_yaw, "sigma_lateral_by_features_m": {"semantic": 0.05},
+            "q_yaw_by_odometry_rad2": {"only_building_imu": 1e-7}}})
+        f = p.filter.for_variant(out)
+        assert (f.sigma_lateral_m, f.q_yaw_rad2) == (sigma, q_yaw)
+        g = p.filter.for_variant(stays)
+        assert (g.sigma_lateral_m, g.q_yaw_rad2) == (0.05, 1e-7)
+    # a variant's own map may give its own value, for its own features only
+    mine = LocalizationVariant(features="semantic", odometry="cfear3",
+                               filter={"sigma_lateral_by_features_m": {"semantic": 0.2}})
+    assert LocalizationParams().filter.for_variant(mine).sigma_lateral_m == 0.2
+    with pytest.raises(ValueError, match=r"names \['peaks'\], not its own 'semantic'"):
+        LocalizationVariant(features="semantic", odometry="cfear3",
+                            filter={"sigma_lateral_by_features_m": {"peaks": 0.2}})
+    with pytest.raises(ValueError, match=r"names \['cfear3'\], not its own 'only_building_imu'"):
+        LocalizationVariant(features="semantic", odometry="only_building_imu",
+                            filter={"q_yaw_by_odometry_rad2": {"cfear3": 1e-7}})
+
+
 def test_radar_frames_z_down_round_trip_and_dead_reckoning():
     from pipeline.io.boreas import rot_from_rpy
     from pipeline.localization.localizer import odometry_planar, planar_from_radar, radar_from_planar

@@ -131,18 +131,18 @@ class FilterParams(Section):
         "building radar's points lie on walls more often than the raw peaks do): features -> m")
 
     def for_variant(self, variant: LocalizationVariant) -> FilterParams:
-        """These settings for ``variant``: its odometry's yaw noise (``for_odometry``) and its features'
-        measurement sigma (``sigma_lateral_by_features_m``), then its own ``filter`` values."""
-        f = self.for_odometry(variant.odometry)
-        if variant.features in self.sigma_lateral_by_features_m:
-            f = f.model_copy(update={"sigma_lateral_m": self.sigma_lateral_by_features_m[variant.features]})
-        return FilterParams.model_validate({**f.model_dump(), **variant.filter}) if variant.filter else f
-
-    def for_odometry(self, odometry: str) -> FilterParams:
-        """These settings for a variant that predicts with ``odometry`` (its own yaw process noise, if given)."""
-        if odometry not in self.q_yaw_by_odometry_rad2:
-            return self
-        return self.model_copy(update={"q_yaw_rad2": self.q_yaw_by_odometry_rad2[odometry]})
+        """These settings for ``variant``: its own ``filter`` values over these, then its odometry's yaw noise
+        (``q_yaw_by_odometry_rad2``) and its features' measurement sigma (``sigma_lateral_by_features_m``) unless
+        it gives ``q_yaw_rad2`` or ``sigma_lateral_m`` itself. A variant whose own ``filter`` sets one of the two
+        maps to ``{}`` opts out of it and follows ``q_yaw_rad2`` or ``sigma_lateral_m`` as they change."""
+        own = variant.filter
+        f = FilterParams.model_validate({**self.model_dump(), **own}) if own else self
+        update: dict[str, float] = {}
+        if variant.odometry in f.q_yaw_by_odometry_rad2 and "q_yaw_rad2" not in own:
+            update["q_yaw_rad2"] = f.q_yaw_by_odometry_rad2[variant.odometry]
+        if variant.features in f.sigma_lateral_by_features_m and "sigma_lateral_m" not in own:
+            update["sigma_lateral_m"] = f.sigma_lateral_by_features_m[variant.features]
+        return f.model_copy(update=update) if update else f
 
 
 class ContinuityParams(Section):
@@ -176,6 +176,12 @@ class LocalizationVariant(Section):
             raise ValueError(f"filter keys {unknown} are not localization.filter settings "
                              f"(known: {sorted(FilterParams.model_fields)})")
         FilterParams.model_validate(self.filter)  # each value checked as the filter section checks it
+        # a variant's own per-odometry / per-features map can name only its own odometry / features ({}: opt out)
+        for key, mine in (("q_yaw_by_odometry_rad2", self.odometry), ("sigma_lateral_by_features_m", self.features)):
+            stray = sorted(set(self.filter.get(key) or {}) - {mine})
+            if stray:
+                raise ValueError(f"filter.{key} of this variant names {stray}, not its own {mine!r} "
+                                 "(give {} to opt out of the section's map)")
         return self
 
 
