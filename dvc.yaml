@@ -322,6 +322,7 @@ stages:
         - stages/cpu_pins.py
         - stages/localize_osm.py
         - pipeline/localization
+        - pipeline/config/localization.py   # how each variant's filter settings are resolved (for_variant)
         - pipeline/io
         - ${build_map.out_dir}/${item}.npz
         - ${localization.odometry_dir}   # each variant's odometry <variant>/<seq>.txt (which one is a param)
