@@ -628,6 +628,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 1e-4/0.01/0.04/0.17: data.val 0.588/0.589/0.614/0.646 m, purpose-made drives
                              # 0.01/0.17 0.733/0.828 m; flat below 0.01, so 0.01. Stop 33 (building states)
                              # 0.003/0.01/0.03: data.val 0.460/0.462/0.475, purpose-made 0.602/0.590/- m: 0.01 stays
+                             # Stop 46, at measurement sigma 0.4 / semantic 0.05, held-out drives only (4 maps, --score
+                             # plain, 4 map variants) 0.01/0.03: seeds 141-144 0.4561/0.4569, 111-114 0.4310/0.4564 m
+                             # (hong +7.4 % there): 0.01 stays
     q_yaw_rad2: 0.00001      # yaw: Radar-OSM's 0.017 rad^2 (7.5 deg per 1.25 s) let registrations on a map with roof
                              # traces turn the heading 4-10 deg off, and the pose then slid off the map with the odometry
                              # (bench/diag_localization.py). CFEAR-3's own yaw error grows 3-5e-6 rad^2 per 1.25 s on a
@@ -636,6 +639,9 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # 6.479/1.317/0.879 m, runs losing the map (mean error > 5 m) 7/1/0 of 32 (docs/localization.md)
                              # Stop 35, at sigma_yaw_rad 0.2, 3e-6/1e-5/3e-5: data.val 0.4546/0.4496/0.4906, purpose-made
                              # 0.6119/0.5906/0.6032 m (--score plain, 4 map variants): 1e-5 stays
+                             # Stop 46, at measurement sigma 0.4 / semantic 0.05, held-out drives only (4 maps, --score
+                             # plain, 4 map variants) 1e-5/3e-5: seeds 141-144 0.4561/0.4598, 111-114 0.4310/0.4367 m
+                             # (hong +1.5 / +1.7 %): 1e-5 stays
     q_yaw_by_odometry_rad2:  # q_yaw_rad2 of the variants predicting with these odometries. only_building_imu's heading
                              # (gyro prior) drifts 0.8-2.3e-8 rad^2 per 1.25 s, CFEAR-3's 2-5e-6 (bench/odometry_noise.py).
                              # Chosen on validation drives only, scoring semantic_odometry alone (bench/tune_localization.py
