@@ -225,16 +225,14 @@ class LocalizationParams(Section):
         missing = [v for v in self.variants if v not in self.definitions]
         if missing:
             raise ValueError(f"variants {missing} have no entry in localization.definitions")
-        used = {d.odometry for d in self.definitions.values()}
-        stray = sorted(set(self.filter.q_yaw_by_odometry_rad2) - used)
-        if stray:
-            raise ValueError(f"filter.q_yaw_by_odometry_rad2: odometry {stray} is used by no variant in "
-                             f"localization.definitions (they use {sorted(used)})")
-        features = {d.features for d in self.definitions.values()}
-        stray = sorted(set(self.filter.sigma_lateral_by_features_m) - features)
-        if stray:
-            raise ValueError(f"filter.sigma_lateral_by_features_m: features {stray} are used by no variant in "
-                             f"localization.definitions (they use {sorted(features)})")
+        # the filter's per-odometry / per-features maps name only what some variant uses
+        for key, attr, what in (("q_yaw_by_odometry_rad2", "odometry", "odometry {} is"),
+                                ("sigma_lateral_by_features_m", "features", "features {} are")):
+            used = {getattr(d, attr) for d in self.definitions.values()}
+            stray = sorted(set(getattr(self.filter, key)) - used)
+            if stray:
+                raise ValueError(f"filter.{key}: {what.format(stray)} used by no variant in "
+                                 f"localization.definitions (they use {sorted(used)})")
         return self
 
 
