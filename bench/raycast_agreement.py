@@ -2,14 +2,16 @@
 
 The synthetic world's LiDAR and radar are ray-cast with Embree (``pipeline/sim/raycast.py``), which picks its
 AVX2 or AVX-512 kernels from the CPU and cannot be capped through embreex (README "Reproducible on other
-machines"). Two machines then write other bytes. This probe measures how a second implementation of the same
-intersection differs from Embree on the default synthetic city's LiDAR scene: a brute-force float64
-Moller-Trumbore test over every triangle, on rays from street-level points in LiDAR-like directions.
+machines"), and the kernels round the float32 hit distance differently. ``RayScene.cast`` therefore keeps only
+Embree's hit triangle and recomputes the distance in float64 from that triangle's plane. This probe measures, on
+the default synthetic city's LiDAR scene, how Embree compares with a second implementation of the same
+intersection: a brute-force float64 Moller-Trumbore test over every triangle, on rays from street-level points in
+LiDAR-like directions.
 
-It prints how many rays' float32 hit distances differ bit for bit, how many hit another triangle (or hit where the
-other misses), and how many differ once each hit's distance is recomputed in float64 from the plane of the
-triangle it reports. Distances that differ only in rounding while the triangles agree would be made the same
-bytes on any CPU by that recomputation.
+It prints how many rays' raw Embree float32 distances differ bit for bit from the reference's, how many hit another
+triangle (or hit where the other misses), how many of ``RayScene.cast``'s distances differ from the same plane
+distance taken on the reference's triangle (nonzero only where the triangles differ), and the largest gap between
+``RayScene.cast`` and the reference's own distance.
 
     PYTHONPATH=$PWD python bench/raycast_agreement.py            # 1200 rays, about 2-3 min on one core
     PYTHONPATH=$PWD python bench/raycast_agreement.py --rays 300
@@ -54,16 +56,6 @@ def first_hits_float64(origins: np.ndarray, dirs: np.ndarray, tris: np.ndarray) 
     return dist, index
 
 
-def plane_distance(origins: np.ndarray, dirs: np.ndarray, tris: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """Each ray's distance to the plane of its hit triangle ``index`` in float64 (inf for a miss)."""
-    out = np.full(len(origins), np.inf)
-    hit = index >= 0
-    T = tris[index[hit]]
-    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    out[hit] = np.einsum("ij,ij->i", T[:, 0] - origins[hit], n) / np.einsum("ij,ij->i", dirs[hit], n)
-    return out
-
-
 def main(argv: list[str] | None = None) -> dict:
     from pipeline.sim.dataset import city_parts
     from pipeline.sim.raycast import RayScene
@@ -85,24 +77,32 @@ def main(argv: list[str] | None = None) -> dict:
     origins, dirs = (a.astype(np.float32).astype(np.float64) for a in (origins, dirs))  # what Embree is given
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
 
+    scene = RayScene(tris)
     t0 = time.perf_counter()
-    d_e, i_e = RayScene(tris).cast(origins, dirs)
+    d_e, i_e = scene.cast(origins, dirs)
     t_e = time.perf_counter() - t0
+    raw = scene._scene.run(origins.astype(np.float32), dirs.astype(np.float32), output=1)
+    raw_d = np.where(raw["primID"] >= 0, raw["tfar"].astype(np.float64), np.inf)
     t0 = time.perf_counter()
     d_r, i_r = first_hits_float64(origins, dirs, tris)
     t_r = time.perf_counter() - t0
-    p_e, p_r = plane_distance(origins, dirs, tris, i_e), plane_distance(origins, dirs, tris, i_r)
+    hit_r = i_r >= 0
+    p_r = np.full(len(origins), np.inf)  # the recomputation of RayScene.cast, on the reference's triangle
+    p_r[hit_r] = scene._plane_distance(origins[hit_r], dirs[hit_r], i_r[hit_r], d_r[hit_r])
+    both = np.isfinite(d_e) & np.isfinite(d_r)
     out = {"triangles": len(tris), "rays": args.rays, "hits": int(np.isfinite(d_e).sum()),
-           "float32_distance_differs": int(np.sum(d_e.astype(np.float32) != d_r.astype(np.float32))),
+           "float32_distance_differs": int(np.sum(raw_d.astype(np.float32) != d_r.astype(np.float32))),
            "hit_or_miss_differs": int(np.sum(np.isfinite(d_e) != np.isfinite(d_r))),
            "triangle_differs": int(np.sum(i_e != i_r)),
-           "plane_distance_differs": int(np.sum(p_e != p_r))}
+           "plane_distance_differs": int(np.sum(d_e != p_r)),
+           "max_gap_to_reference_m": float(np.max(np.abs(d_e[both] - d_r[both]), initial=0.0))}
     print(f"default city, LiDAR scene: {out['triangles']} triangles; {out['rays']} rays from street level, "
           f"{out['hits']} hits (Embree {t_e:.2f} s, float64 reference {t_r:.0f} s)")
-    print(f"  float32 hit distance differs bit for bit: {out['float32_distance_differs']} rays")
+    print(f"  Embree's own float32 hit distance differs bit for bit: {out['float32_distance_differs']} rays")
     print(f"  hit where the other misses: {out['hit_or_miss_differs']}; another triangle: {out['triangle_differs']}")
-    print(f"  distance recomputed in float64 from the reported triangle's plane differs: "
+    print(f"  RayScene.cast's float64 plane distance differs from the same on the reference's triangle: "
           f"{out['plane_distance_differs']} rays")
+    print(f"  largest gap between RayScene.cast and the reference's distance: {out['max_gap_to_reference_m']:.2e} m")
     return out
 
 
