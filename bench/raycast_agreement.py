@@ -81,14 +81,13 @@ def main(argv: list[str] | None = None) -> dict:
     t0 = time.perf_counter()
     d_e, i_e = scene.cast(origins, dirs)
     t_e = time.perf_counter() - t0
-    raw = scene._scene.run(origins.astype(np.float32), dirs.astype(np.float32), output=1)
-    raw_d = np.where(raw["primID"] >= 0, raw["tfar"].astype(np.float64), np.inf)
+    raw_d, _ = scene.embree_hits(origins, dirs)
     t0 = time.perf_counter()
     d_r, i_r = first_hits_float64(origins, dirs, tris)
     t_r = time.perf_counter() - t0
     hit_r = i_r >= 0
     p_r = np.full(len(origins), np.inf)  # the recomputation of RayScene.cast, on the reference's triangle
-    p_r[hit_r] = scene._plane_distance(origins[hit_r], dirs[hit_r], i_r[hit_r], d_r[hit_r])
+    p_r[hit_r] = scene.plane_distance(origins[hit_r], dirs[hit_r], i_r[hit_r], d_r[hit_r])
     both = np.isfinite(d_e) & np.isfinite(d_r)
     out = {"triangles": len(tris), "rays": args.rays, "hits": int(np.isfinite(d_e).sum()),
            "float32_distance_differs": int(np.sum(raw_d.astype(np.float32) != d_r.astype(np.float32))),

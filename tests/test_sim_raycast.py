@@ -8,7 +8,7 @@ def _wall(x_m: float) -> np.ndarray:
     return np.array([[[x_m, -60, -20], [x_m, 60, -20], [x_m, 60, 20]], [[x_m, -60, -20], [x_m, 60, 20], [x_m, -60, 20]]])
 
 
-def test_the_hit_distance_is_the_float64_plane_distance_not_embrees_float32_one():
+def test_the_hit_distance_is_the_float64plane_distance_not_embrees_float32_one():
     """Oblique rays onto a wall at x = 10.25 m: the distance is 10.25 / cos(angle) to float64 precision. Embree's
     float32 distance is off by ~1e-6 m, so a caster that returned it would fail the 1e-12 bound."""
     from pipeline.sim.raycast import RayScene
@@ -22,8 +22,8 @@ def test_the_hit_distance_is_the_float64_plane_distance_not_embrees_float32_one(
     expect = 10.25 / dirs[:, 0]
     assert np.all(tri >= 0)
     assert np.max(np.abs(dist - expect)) < 1e-12
-    raw = scene._scene.run(origins.astype(np.float32), dirs.astype(np.float32), output=1)["tfar"]
-    assert np.max(np.abs(raw.astype(np.float64) - expect)) > 1e-7  # what the recomputation removes
+    raw, _ = scene.embree_hits(origins, dirs)
+    assert np.max(np.abs(raw - expect)) > 1e-7  # what the recomputation removes
 
 
 def test_misses_ranges_and_an_empty_scene():
@@ -53,5 +53,39 @@ def test_a_grazing_ray_keeps_embrees_distance():
     d = np.array([[1e-9, 1.0, 0.0]])
     d /= np.linalg.norm(d)
     assert abs(d[0, 0]) < GRAZING_COS
-    out = scene._plane_distance(o, d, np.array([0]), np.array([7.0]))
+    out = scene.plane_distance(o, d, np.array([0]), np.array([7.0]))
     assert out[0] == 7.0
+
+
+def test_the_float64_distance_does_not_depend_on_embrees_instruction_set():
+    """The same rays through Embree capped at each instruction set this CPU has (SSE4.2 and AVX2 here; AVX-512 too
+    on a CPU with it), on a small synthetic city. Embree's own float32 distances differ between the kernels on many
+    rays (the difference two machines see); ``RayScene.cast``'s float64 distances are the same bytes on every ray
+    whose triangle is the same, and the triangle differs on at most 1 ray in 10 000."""
+    from pipeline.sim.dataset import city_parts
+    from pipeline.sim.embree_isa import cpu_isas
+    from pipeline.sim.raycast import RayScene
+
+    isas = cpu_isas()
+    assert len(isas) >= 2, f"an x86-64 CPU without AVX2 and FMA has one Embree kernel set only: {isas}"
+    tris = city_parts(3, 250.0, 1.0)[0].arrays()[0]
+    rng = np.random.default_rng(7)
+    n = 30_000
+    origins = np.c_[rng.uniform(-70, 70, (n, 2)), np.full(n, 1.8)]
+    az, el = rng.uniform(0, 2 * np.pi, n), np.deg2rad(rng.uniform(-25, 15, n))
+    dirs = np.c_[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+    runs = {}
+    for isa in isas:
+        scene = RayScene(tris, embree_config=f"max_isa={isa}")
+        runs[isa] = (scene.embree_hits(origins, dirs)[0], *scene.cast(origins, dirs))
+    ref_raw, ref_d, ref_t = runs[isas[0]]
+    assert np.isfinite(ref_d).sum() > n / 2
+    embree = RayScene(tris)  # the simulator's own path (embreex, the CPU's widest kernels)
+    raw, _ = embree.embree_hits(origins, dirs)
+    assert np.array_equal(raw, runs[isas[-1]][0])  # ... is the widest capped kernel set, bit for bit
+    for isa in isas[1:]:
+        raw, d, t = runs[isa]
+        assert np.sum(raw != ref_raw) > n / 20, f"{isa}: the kernels should round Embree's distance differently"
+        same = t == ref_t
+        assert np.sum(~same) <= n // 10_000, f"{isa}: {np.sum(~same)} rays hit another triangle"
+        assert np.array_equal(d[same], ref_d[same]), f"{isa}: float64 distances differ on the same triangles"

@@ -15,6 +15,9 @@ from shapely.geometry import Polygon
 
 from pipeline.sim.world import CURB_HEIGHT_M, SIDEWALK_M, World
 
+#: the block top's edge strip lies this far (m) above the grid cells it overlaps near the curb (``_block_tris``)
+STRIP_LIFT_M = 0.01
+
 # material name -> (lidar reflectivity 0..1, radar reflectivity dB, radar penetrable)
 MATERIALS: dict[str, tuple[float, float, bool]] = {
     "asphalt": (0.12, -32.0, False),
@@ -161,8 +164,10 @@ def _block_tris(world: World, curb: Polygon, step: float = 4.0) -> tuple[np.ndar
     inset = edge_pts + (cen - edge_pts) / np.linalg.norm(cen - edge_pts, axis=1, keepdims=True) * step * 1.5
     z_e = world.ground_z(edge_pts[:, 0], edge_pts[:, 1])
     z_i = world.ground_z(inset[:, 0], inset[:, 1])
-    top_o = np.column_stack([edge_pts, z_e + CURB_HEIGHT_M])
-    top_i = np.column_stack([inset, z_i + CURB_HEIGHT_M])
+    # the strip overlaps the cells near the curb: it lies STRIP_LIFT_M above them, so that no ray meets two surfaces
+    # within the ray caster's rounding (which of two coincident surfaces a ray hits would depend on Embree's kernels)
+    top_o = np.column_stack([edge_pts, z_e + CURB_HEIGHT_M + STRIP_LIFT_M])
+    top_i = np.column_stack([inset, z_i + CURB_HEIGHT_M + STRIP_LIFT_M])
     bot_o = np.column_stack([edge_pts, z_e - 0.02])
     strip = quads(top_o[:-1], top_o[1:], top_i[1:], top_i[:-1])
     face = quads(bot_o[:-1], bot_o[1:], top_o[1:], top_o[:-1])

@@ -7,7 +7,9 @@ Embree finds the hit triangle; the distance is then recomputed in float64 from t
 its AVX2 or AVX-512 kernels from the CPU, embreex cannot cap them, and the two round the float32 distance
 differently (``bench/raycast_agreement.py``: 443 of 770 hits on the default city) while agreeing on the triangle.
 The recomputed distance is element-wise float64 arithmetic on the triangle's vertices and the ray, so it is the
-same bytes on any CPU whose Embree reports the same triangle.
+same bytes on any CPU whose Embree reports the same triangle. The kernels can report another triangle where two
+surfaces coincide to within their rounding, so the synthetic world keeps its surfaces apart (``meshes.STRIP_LIFT_M``).
+``bench/raycast_isa.py`` compares Embree's instruction sets on one machine (``pipeline.sim.embree_isa``).
 """
 
 from __future__ import annotations
@@ -22,14 +24,25 @@ GRAZING_COS = 1e-6
 class RayScene:
     """A static Embree scene over triangles [F, 3, 3] (world frame, metres)."""
 
-    def __init__(self, tris: np.ndarray):
-        from embreex import mesh_construction, rtcore_scene
-
+    def __init__(self, tris: np.ndarray, embree_config: str | None = None, float64_distance: bool = True):
+        """``embree_config``: None casts with embreex (Embree's widest kernels, the simulator's path); a device
+        configuration such as ``"max_isa=sse4.2"`` casts through ``pipeline.sim.embree_isa.IsaScene`` instead, one
+        ray per call. ``float64_distance`` False returns Embree's own float32 distance. The simulator uses the
+        defaults; the others are for probes (``bench/raycast_isa.py``, ``tests/test_sim_raycast.py``)."""
         self.num_faces = int(len(tris))
-        self._scene = rtcore_scene.EmbreeScene()
+        self.float64_distance = float64_distance
+        self._isa = None
         if self.num_faces:
             tris32 = np.ascontiguousarray(tris, dtype=np.float32)
-            mesh_construction.TriangleMesh(self._scene, tris32)
+            if embree_config is None:
+                from embreex import mesh_construction, rtcore_scene
+
+                self._scene = rtcore_scene.EmbreeScene()  # robust (watertight) by embreex's default
+                mesh_construction.TriangleMesh(self._scene, tris32)
+            else:
+                from pipeline.sim.embree_isa import IsaScene
+
+                self._isa = IsaScene(tris32, embree_config)
             v = tris32.astype(np.float64)  # the vertices Embree intersects
             n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
             self.normals = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
@@ -39,6 +52,16 @@ class RayScene:
         else:
             self.normals = np.zeros((0, 3))
             self.offsets = np.zeros(0)
+
+    def embree_hits(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Embree's own answer: (float32 distance as float64, inf for a miss; triangle index, -1 for a miss)."""
+        o32 = np.ascontiguousarray(origins, dtype=np.float32)
+        d32 = np.ascontiguousarray(dirs, dtype=np.float32)
+        if self._isa is not None:
+            return self._isa.first_hits(o32, d32)
+        res = self._scene.run(o32, d32, output=1)
+        tri = res["primID"].astype(np.int64)
+        return np.where(tri >= 0, res["tfar"].astype(np.float64), np.inf), np.where(tri >= 0, tri, -1)
 
     def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range_m: float = np.inf
              ) -> tuple[np.ndarray, np.ndarray]:
@@ -50,19 +73,17 @@ class RayScene:
         n = len(origins)
         if self.num_faces == 0 or n == 0:
             return np.full(n, np.inf), np.full(n, -1, dtype=np.int64)
-        res = self._scene.run(np.ascontiguousarray(origins, dtype=np.float32),
-                              np.ascontiguousarray(dirs, dtype=np.float32), output=1)
-        tri = res["primID"].astype(np.int64)
-        dist = res["tfar"].astype(np.float64)
-        hit = np.flatnonzero(tri >= 0)
-        dist[hit] = self._plane_distance(np.asarray(origins, np.float64)[hit], np.asarray(dirs, np.float64)[hit],
-                                         tri[hit], dist[hit])
+        dist, tri = self.embree_hits(origins, dirs)
+        if self.float64_distance:
+            hit = np.flatnonzero(tri >= 0)
+            dist[hit] = self.plane_distance(np.asarray(origins, np.float64)[hit], np.asarray(dirs, np.float64)[hit],
+                                            tri[hit], dist[hit])
         miss = (tri < 0) | (dist > max_range_m)
         dist[miss] = np.inf
         tri[miss] = -1
         return dist, tri
 
-    def _plane_distance(self, o: np.ndarray, d: np.ndarray, tri: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    def plane_distance(self, o: np.ndarray, d: np.ndarray, tri: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Distance along each ray (origin ``o``, unit direction ``d``) to the plane of triangle ``tri``, written
         out element by element so that no reduction's summation order depends on the CPU."""
         nrm = self.normals[tri]
