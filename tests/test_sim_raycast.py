@@ -8,7 +8,7 @@ def _wall(x_m: float) -> np.ndarray:
     return np.array([[[x_m, -60, -20], [x_m, 60, -20], [x_m, 60, 20]], [[x_m, -60, -20], [x_m, 60, 20], [x_m, -60, 20]]])
 
 
-def test_the_hit_distance_is_the_float64plane_distance_not_embrees_float32_one():
+def test_the_hit_distance_is_the_float64_plane_distance_not_embrees_float32_one():
     """Oblique rays onto a wall at x = 10.25 m: the distance is 10.25 / cos(angle) to float64 precision. Embree's
     float32 distance is off by ~1e-6 m, so a caster that returned it would fail the 1e-12 bound."""
     from pipeline.sim.raycast import RayScene
@@ -89,3 +89,32 @@ def test_the_float64_distance_does_not_depend_on_embrees_instruction_set():
         same = t == ref_t
         assert np.sum(~same) <= n // 10_000, f"{isa}: {np.sum(~same)} rays hit another triangle"
         assert np.array_equal(d[same], ref_d[same]), f"{isa}: float64 distances differ on the same triangles"
+
+
+def test_a_sequence_is_the_same_bytes_under_sse42_and_avx2(tmp_path):
+    """The tests' tiny sequence (3 s at rest, 14 m driven) written with Embree capped at SSE4.2 and at AVX2, the two
+    kernel sets of every x86-64 CPU with AVX2: every file is the same bytes. (With Embree's own float32 distance,
+    ``float64_distance=False``, 77 of its 222 files differ; AVX-512, where a CPU has it, is compared ray by ray in
+    the test above and file by file in ``bench/raycast_isa.py``.)"""
+    import functools
+    import hashlib
+    from unittest import mock
+
+    from pipeline.sim import simulate_sequence
+    from pipeline.sim.embree_isa import cpu_isas
+    from pipeline.sim.profiles import tiny_profile
+    from pipeline.sim.raycast import RayScene
+
+    assert {"sse4.2", "avx2"} <= set(cpu_isas()), "the CPU must have AVX2 and FMA"
+    cfg = tiny_profile(num_sequences=1)
+    digests = {}
+    for isa in ("sse4.2", "avx2"):
+        out = tmp_path / isa
+        out.mkdir()
+        with mock.patch("pipeline.sim.writer.RayScene", functools.partial(RayScene, embree_config=f"max_isa={isa}")):
+            seq = simulate_sequence(cfg, cfg.sequences[0], out, progress=False)
+        digests[isa] = {p.relative_to(seq).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+                        for p in sorted(seq.rglob("*")) if p.is_file()}
+    assert len(digests["avx2"]) > 100 and any(k.startswith("radar/") for k in digests["avx2"])
+    differ = sorted(k for k, v in digests["sse4.2"].items() if digests["avx2"].get(k) != v)
+    assert digests["sse4.2"].keys() == digests["avx2"].keys() and not differ, differ[:5]
