@@ -5,7 +5,7 @@ millimetre precision. ``RayScene.cast`` returns the hit distance and the triangl
 
 Embree finds the hit triangle; the distance is then recomputed in float64 from that triangle's plane. Embree picks
 its AVX2 or AVX-512 kernels from the CPU, embreex cannot cap them, and the two round the float32 distance
-differently (``bench/raycast_agreement.py``: 443 of 770 hits on the default city) while agreeing on the triangle.
+differently (``bench/raycast_agreement.py``: 445 of 770 hits on the default city) while agreeing on the triangle.
 The recomputed distance is element-wise float64 arithmetic on the triangle's vertices and the ray, so it is the
 same bytes on any CPU whose Embree reports the same triangle. The kernels can report another triangle where two
 surfaces coincide to within their rounding, so the synthetic world keeps its surfaces apart (``meshes.STRIP_LIFT_M``).
