@@ -56,6 +56,16 @@ def first_hits_float64(origins: np.ndarray, dirs: np.ndarray, tris: np.ndarray) 
     return dist, index
 
 
+def street_rays(n: int, world_size_m: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` rays (origins, unit directions) from 1.8 m above points in the middle two thirds of the city, in
+    LiDAR-like directions (any azimuth, elevation -25 to 15 degrees)."""
+    rng = np.random.default_rng(seed)
+    half = 0.33 * world_size_m
+    origins = np.c_[rng.uniform(-half, half, (n, 2)), np.full(n, 1.8)]
+    az, el = rng.uniform(0, 2 * np.pi, n), np.deg2rad(rng.uniform(-25, 15, n))
+    return origins, np.c_[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+
+
 def main(argv: list[str] | None = None) -> dict:
     from pipeline.sim.dataset import city_parts
     from pipeline.sim.raycast import RayScene
@@ -69,11 +79,7 @@ def main(argv: list[str] | None = None) -> dict:
     cfg = load_params(args.params).simulate
     tris = city_parts(cfg.world_seed, cfg.world_size_m, 1.0)[0].arrays()[0]
     tris = tris.astype(np.float32).astype(np.float64)  # the vertices Embree is given
-    rng = np.random.default_rng(args.seed)
-    half = 0.33 * cfg.world_size_m
-    origins = np.c_[rng.uniform(-half, half, (args.rays, 2)), np.full(args.rays, 1.8)]
-    az, el = rng.uniform(0, 2 * np.pi, args.rays), np.deg2rad(rng.uniform(-25, 15, args.rays))
-    dirs = np.c_[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+    origins, dirs = street_rays(args.rays, cfg.world_size_m, args.seed)
     origins, dirs = (a.astype(np.float32).astype(np.float64) for a in (origins, dirs))  # what Embree is given
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
 

@@ -13,7 +13,7 @@ Two checks, for each capped instruction set against AVX2 (the kernels of this re
 2. a short synthetic sequence (the tests' tiny world, 3 s at rest and 14 m driven) written through each instruction
    set, with the float64 distance and with Embree's own: how many of its files differ from the AVX2 run's bytes.
 
-    PYTHONPATH=$PWD python bench/raycast_isa.py             # about 3 min on one core
+    PYTHONPATH=$PWD python bench/raycast_isa.py             # about 30 s on one core
     PYTHONPATH=$PWD python bench/raycast_isa.py --rays 50000 --no-sequence
 """
 
@@ -35,6 +35,7 @@ import stages  # noqa: E402,F401  the stages' CPU code paths, pinned before nump
 
 # isort: split
 import numpy as np  # noqa: E402
+from raycast_agreement import street_rays  # noqa: E402  (bench/, beside this script)
 
 from pipeline.sim.embree_isa import cpu_isas  # noqa: E402
 
@@ -103,16 +104,13 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-sequence", action="store_true", help="skip the tiny sequence (check 2)")
     args = ap.parse_args(argv)
-    isas = [i for i in cpu_isas() if i != REFERENCE]
-    if REFERENCE not in cpu_isas():
+    available = cpu_isas()
+    if REFERENCE not in available:
         raise SystemExit("this CPU has no AVX2: nothing to compare with")
+    isas = [i for i in available if i != REFERENCE]
     cfg = load_params(args.params).simulate
     tris = city_parts(cfg.world_seed, cfg.world_size_m, 1.0)[0].arrays()[0]
-    rng = np.random.default_rng(args.seed)
-    half = 0.33 * cfg.world_size_m
-    origins = np.c_[rng.uniform(-half, half, (args.rays, 2)), np.full(args.rays, 1.8)]
-    az, el = rng.uniform(0, 2 * np.pi, args.rays), np.deg2rad(rng.uniform(-25, 15, args.rays))
-    dirs = np.c_[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+    origins, dirs = street_rays(args.rays, cfg.world_size_m, args.seed)
     print(f"instruction sets compared with {REFERENCE}: {', '.join(isas)}"
           + ("" if "avx512" in isas else " (this CPU has no AVX-512)"))
     t0 = time.perf_counter()
