@@ -77,6 +77,7 @@ GRID = {
     "continuity.reach_m": [0.0, 1.0, 2.0],
     "continuity.memory_scans": [4, 8, 20],
     "continuity.confirm_scans": [1, 3, 5],  # a wall is tracked after this many registrations used it
+    "continuity.side_of": ["points", "wall"],  # a track's side: its points' majority, or the wall's own
     "filter.q_yaw_rad2": [0.017, 0.001, 0.0001],
     "filter.q_lateral_m2": [0.17, 0.04, 0.01],
     "filter.q_longitudinal_m2": [0.4, 0.1, 0.025],

@@ -188,8 +188,9 @@ def _localize_one(cfg, sequence: str, variant: str, inputs=None, features=None) 
              sequence, variant, len(logs), dt, len(logs) / max(dt, 1e-9), reg, rej, sum(r.odometry_only for r in logs))
     if var.continuity:
         changed = [r.continuity_changed for r in logs]
-        log.info("%s %s: continuity changed %d associations in %d of %d scans", sequence, variant, sum(changed),
-                 sum(c > 0 for c in changed), len(logs))
+        log.info("%s %s: continuity changed %d associations in %d of %d scans, and weighed down %d whose side "
+                 "contradicted their wall's track", sequence, variant, sum(changed), sum(c > 0 for c in changed),
+                 len(logs), sum(r.continuity_down for r in logs))
     fp = p.filter.for_variant(var)
     if fp.offset_init_sigma_m > 0 and var.features != "none" and logs:
         log.info("%s %s: the map's offset estimated at (%+.2f, %+.2f) m (easting, northing) at the last scan",

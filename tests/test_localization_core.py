@@ -12,7 +12,7 @@ from pipeline.config.localization import (
     RegistrationParams,
     SurfaceParams,
 )
-from pipeline.localization.continuity import ContinuityTracker, point_sides
+from pipeline.localization.continuity import ContinuityTracker, point_sides, wall_sides
 from pipeline.localization.ekf import PoseEkf
 from pipeline.localization.features import ScanStack, peak_points, surface_points, window_max
 from pipeline.localization.registration import candidate_pairs, register
@@ -124,6 +124,42 @@ def test_continuity_side_rule():
     for _ in range(cfg.memory_scans + 1):
         tr.update(None, np.zeros(0, np.int8))
     assert not tr.tracked()[left_wall]
+
+
+def test_continuity_side_of_the_wall_leaves_a_wall_ahead_unweighted():
+    from pipeline.localization.registration import Association
+
+    # a facade on the left (y = 15, normal (0, -1)) and a wall across the street ahead (x = 35, normal (-1, 0))
+    walls = walls_from_rings([box(0, 20, 100, 10), box(40, 0, 10, 40)])
+    left = int(np.argmin(np.abs(walls.p0[:, 1] - 15) + np.abs(walls.normal[:, 1] + 1)))
+    ahead = int(np.argmin(np.abs(walls.p0[:, 0] - 35) + np.abs(walls.normal[:, 0] + 1)))
+    pose = np.array([0.0, 0.0, 0.0])
+    ws = wall_sides(walls, pose)
+    assert ws[left] == 1 and ws[ahead] == 0
+    assert wall_sides(walls, np.array([0.0, 0.0, np.pi]))[left] == -1  # turned round, the facade lies to the right
+    xy = np.array([[0.0, 14.8], [35.2, 5.0], [35.2, -5.0]])  # points on the facade and both halves of the wall ahead
+    nrm = np.array([[0.0, -1.0], [-1.0, 0.0], [-1.0, 0.0]])
+    sides = point_sides(xy)  # the vehicle at the origin, heading +x: the map frame is its frame
+    reg = RegistrationParams()
+    weights = {}
+    for side_of in ("points", "wall"):
+        cfg = ContinuityParams(side_of=side_of, confirm_scans=1, up_weight=1.0, down_weight=0.3)
+        tr = ContinuityTracker(cfg, len(walls))
+        # registered once, two of the wall's three points on the left: the points' majority says left
+        first = Association(np.array([0, 1, 1]), np.array([left, ahead, ahead]), np.zeros(3))
+        tr.update(first, np.array([1, 1, -1], np.int8), ws if side_of == "wall" else None)
+        a, w = tr.associate(walls, xy, nrm, sides, reg)
+        weights[side_of] = dict(zip(a.point.tolist(), w.tolist(), strict=True))
+        assert tr.contradicted == (1 if side_of == "points" else 0)
+    assert weights["points"] == {0: 1.0, 1: 1.0, 2: 0.3}  # the wall ahead's right half weighs down
+    assert weights["wall"] == {0: 1.0, 1: 1.0, 2: 1.0}  # a wall across the heading line has no side
+    # the facade keeps its side under both rules: a point measured on the right that pairs with it weighs down
+    tr = ContinuityTracker(ContinuityParams(side_of="wall", confirm_scans=1, down_weight=0.3), len(walls))
+    tr.update(Association(np.array([0]), np.array([left]), np.zeros(1)), np.array([1], np.int8), ws)
+    _, w = tr.associate(walls, xy[:1], nrm[:1], np.array([-1], np.int8), reg)
+    assert w.tolist() == [0.3]
+    with pytest.raises(ValueError, match="wall_sides"):
+        tr.update(Association(np.array([0]), np.array([left]), np.zeros(1)), np.array([1], np.int8))
 
 
 def test_continuity_changes_an_ambiguous_association():

@@ -157,6 +157,10 @@ class ContinuityParams(Section):
     bonus_m: float = Field(0.5, ge=0, description="a tracked, same-side wall counts this much nearer in association")
     reach_m: float = Field(
         0.0, ge=0, description="a tracked, same-side wall stays a candidate this much beyond the association gate")
+    side_of: Literal["points", "wall"] = Field(
+        "points", description="a track's side: points, the majority side of the points registered to the wall; wall, "
+        "the side of the wall's segment from the vehicle (none where it crosses the vehicle's heading line, a wall "
+        "ahead or behind: no weighting)")
 
 
 class LocalizationVariant(Section):

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from pipeline.config.localization import LocalizationParams, LocalizationVariant
-from pipeline.localization.continuity import ContinuityTracker, point_sides
+from pipeline.localization.continuity import ContinuityTracker, point_sides, wall_sides
 from pipeline.localization.ekf import PoseEkf
 from pipeline.localization.features import ScanStack, deskew, surface_points
 from pipeline.localization.registration import register
@@ -99,6 +99,7 @@ class ScanLog:
     sd_y_m: float = 0.0
     sd_yaw_rad: float = 0.0
     continuity_changed: int = 0
+    continuity_down: int = 0  # associations weighed continuity.down_weight: their side contradicts their wall's track
     tracked_walls: int = 0
     offset_x_m: float = 0.0
     offset_y_m: float = 0.0
@@ -187,7 +188,7 @@ class OsmLocalizer:
             if self.track is not None:
                 def fn(q, n, reg):
                     return self.track.associate(walls, q, n, sides, reg)
-            res, off, dy, changed, first = None, np.zeros(2), 0.0, 0, None
+            res, off, dy, changed, down, first = None, np.zeros(2), 0.0, 0, 0, None
             left = np.array([-np.sin(x[2]), np.cos(x[2])])  # the vehicle's left in the map frame
             for step in lateral_starts(cfg.registration.lateral_starts_m):
                 start = step * left
@@ -199,9 +200,10 @@ class OsmLocalizer:
                 elif not r.ok or (res.ok and (r.cost >= res.cost or np.hypot(*(end - first)) <= SAME_FIT_M)):
                     continue  # a worse fit, or the prediction's own minimum reached from beside it
                 res, off, dy = r, start, step
-                changed = self.track.changed if self.track is not None else 0
+                if self.track is not None:
+                    changed, down = self.track.changed, self.track.contradicted
             log.associations = res.associations
-            log.continuity_changed = changed
+            log.continuity_changed, log.continuity_down = changed, down
             log.start_dy_m = dy
             if not res.ok:
                 log.reason = "no walls in range" if res.associations == 0 else res.reason
@@ -245,7 +247,8 @@ class OsmLocalizer:
                     log.meas_sd_x_m, log.meas_sd_y_m, log.meas_sd_yaw_rad = (float(v) for v in sd)
                     accepted = res.association
         if self.track is not None:
-            self.track.update(accepted, sides)
+            ws = wall_sides(self.walls, x) if self.cfg.continuity.side_of == "wall" else None
+            self.track.update(accepted, sides, ws)
 
 
 SAME_FIT_M = 0.1  # a fit from beside the prediction that ends this near the prediction's own is the same minimum
