@@ -785,6 +785,12 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # semantic_odometry 0.3827/0.3818;
                              # every set's semantic variants gain 0-0.5 %: 0.3
     bonus_m: 1.0             # association: a tracked same-side wall counts 1 m nearer (contradicting: 1 m further)
+    side_of: points          # a track's side: points, the majority side of the points registered to it (a wall ahead
+                             # then weighs its minority side's points down); wall, the side of the wall's segment
+                             # from the vehicle, none for a wall across the heading line (no weighting). Stop 48,
+                             # held-out drives only (4 maps, --score plain) points/wall: hong_continuity seeds 141-144
+                             # 0.4831/0.4817, 151-154 0.4538/0.4542 m; 4-variant means 0.4524/0.4523, 0.4140/0.4140:
+                             # a wash, points stays
     reach_m: 0.0             # a tracked wall seen from its own side stays a candidate this far beyond max_distance_m.
                              # Stop 44, at the 0.4 m measurement sigma, held-out drives only (4 maps, --score plain)
                              # 0.5/0.25/0: hong_continuity against Hong, pooled over those five sets, +2.3/-/+0.0 %
