@@ -708,6 +708,8 @@ localization:                # localize_osm: radar vs the OSM wall map (Hong et 
                              # every scan that sees it. Chosen on validation drives only (--score plain, 8 / 4 maps):
                              # at measurement sigma 2.4, 0/1/2/4: data.val 0.530/0.507/0.519/0.590 m, purpose-made
                              # 0.670/0.624/0.626/- m; at 1.2, 0.5/1/2: data.val 0.524/0.494/0.505 (docs/localization.md)
+                             # Stop 48, at measurement sigma 0.4 / semantic 0.05, held-out seeds 141-144 (4 maps, --score
+                             # plain, 4 map variants) 1.0/1.5: 0.4524/0.4702 m (every variant worse): 1.0 stays
     building_memory_scans: 2000 # a building state is marginalised out 2000 scans (500 s) after its last registration.
                              # Chosen on validation drives only (--score plain, 4 map variants; stops 32, 33 in
                              # docs/localization.md) 20/60/200/400: data.val (8 maps) 0.497/0.489/0.472/0.472 m,
